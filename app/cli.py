@@ -1,0 +1,175 @@
+"""The `smg` command line (the only I/O around the model).
+
+    smg stiffness DESIGN.json --pose x,y,z,phi [--pose ...] [--cycle N] [--json]
+
+DESIGN is a path to a design in the interchange format (MODEL.md §10) or a preset name
+(``reference``).  Bad input exits with status 2 and one line per problem, naming the field.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+from pydantic import ValidationError
+
+from model import SMGDesign, describe_validation_error, evaluate_stiffness, preset
+from model.design import PRESETS
+from model.test_cycle import cycle_times
+
+
+class CliError(Exception):
+    """A user-facing error: printed as one line, exit status 2."""
+
+
+def load_design(ref: str) -> SMGDesign:
+    """A design from a JSON file, or a named preset when no such file exists."""
+    path = Path(ref)
+    if not path.exists():
+        if ref in PRESETS:
+            return preset(ref)
+        raise CliError(f"{ref}: no such file (and not a preset: {', '.join(sorted(PRESETS))})")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as e:
+        raise CliError(f"{ref}: invalid JSON at line {e.lineno} column {e.colno}: {e.msg}") from None
+    except OSError as e:
+        raise CliError(f"{ref}: cannot read ({e.strerror})") from None
+    if not isinstance(data, dict):
+        raise CliError(f"{ref}: a design must be a JSON object")
+    try:
+        return SMGDesign.model_validate(data)
+    except ValidationError as e:
+        raise CliError(describe_validation_error(e)) from None
+
+
+def parse_pose(text: str) -> tuple[float, float, float, float]:
+    parts = text.split(",")
+    try:
+        vals = tuple(float(p) for p in parts)
+    except ValueError:
+        vals = ()
+    if len(vals) != 4 or not all(math.isfinite(v) for v in vals):
+        raise CliError(f"--pose: expected x,y,z,phi (four finite numbers, m and rad), got {text!r}")
+    return vals  # type: ignore[return-value]
+
+
+def _num(x) -> float | None:
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def stiffness_results(design: SMGDesign, poses, cycle: int | None) -> list[dict]:
+    """The JSON-ready result rows of `smg stiffness`."""
+    if cycle is not None:
+        res = evaluate_stiffness(design, cycle=cycle)
+        times = cycle_times(cycle)
+    else:
+        res = evaluate_stiffness(design, np.array(poses) if poses else None)
+        times = None
+    rows = []
+    for i in range(res.poses.shape[1]):
+        ok = bool(res.ok[0, i])
+        pose = res.poses[0, i]
+        row = {
+            "pose": dict(zip(("x", "y", "z", "phi"), map(float, pose))),
+            "reachable": ok,
+            "K": res.K[0, i].tolist() if ok else None,
+            "kappa_t": _num(res.kappa_t[0, i]),
+            "kappa_r": _num(res.kappa_r[0, i]),
+            "lambda_min_K22": _num(res.lambda_min_k22[0, i]),
+            "lambda_min_K11": _num(res.lambda_min_k11[0, i]),
+            "theta": {
+                limb: [_num(v) for v in res.theta[0, i, j]] for j, limb in enumerate(("I", "II"))
+            },
+            "shear_deg": {
+                limb: {"proximal": _num(res.shear_deg[0, i, j, 0]), "distal": _num(res.shear_deg[0, i, j, 1])}
+                for j, limb in enumerate(("I", "II"))
+            },
+            "singularity_margin_deg": _num(res.singularity_margin_deg[0, i]),
+            "reason": str(res.reason[0, i]) or None,
+        }
+        if times is not None:
+            row = {"t": float(times[i]), **row}
+        rows.append(row)
+    return rows
+
+
+def _table(rows: list[dict]) -> str:
+    head = f"{'t[s]':>6} {'x':>7} {'y':>7} {'z':>7} {'phi[°]':>7} {'κ_t [N]':>12} {'κ_r [N·m]':>12} " \
+           f"{'θI2[°]':>7} {'θI3[°]':>7} {'θII2[°]':>7} {'θII3[°]':>7} {'margin[°]':>9}  note"
+    lines = [head]
+    for r in rows:
+        p = r["pose"]
+        t = f"{r['t']:6.3f}" if "t" in r else f"{'':>6}"
+
+        def f(v, w, fmt):
+            return f"{v:{w}{fmt}}" if v is not None else f"{'-':>{w}}"
+
+        th = r["theta"]
+        deg = lambda v: None if v is None else math.degrees(v)  # noqa: E731
+        lines.append(
+            f"{t} {p['x']:7.4f} {p['y']:7.4f} {p['z']:7.4f} {math.degrees(p['phi']):7.2f} "
+            f"{f(r['kappa_t'], 12, '.5g')} {f(r['kappa_r'], 12, '.5g')} "
+            f"{f(deg(th['I'][1]), 7, '.2f')} {f(deg(th['I'][2]), 7, '.2f')} "
+            f"{f(deg(th['II'][1]), 7, '.2f')} {f(deg(th['II'][2]), 7, '.2f')} "
+            f"{f(r['singularity_margin_deg'], 9, '.2f')}  {r['reason'] or ''}"
+        )
+    return "\n".join(lines)
+
+
+def cmd_stiffness(args) -> int:
+    design = load_design(args.design)
+    poses = [parse_pose(p) for p in (args.pose or [])]
+    if args.cycle is not None and poses:
+        raise CliError("--cycle and --pose: give one or the other")
+    if args.cycle is not None and args.cycle < 2:
+        raise CliError(f"--cycle: need at least 2 samples, got {args.cycle}")
+    rows = stiffness_results(design, poses, args.cycle)
+    if args.json:
+        print(json.dumps({"design": design.name, "results": rows}, indent=1))
+    else:
+        print(f"design {design.name}: 6×6 Cartesian stiffness at P (SI units; angles in degrees)")
+        print(_table(rows))
+        if len(rows) == 1 and rows[0]["K"] is not None:
+            print("K =")
+            print(np.array2string(np.array(rows[0]["K"]), precision=5, max_line_width=150))
+    return 0
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, status 2
+        raise CliError(message)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="smg", description="smg-design: structural design of the McGill SMG")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    s = sub.add_parser("stiffness", help="6×6 Cartesian stiffness and indices of one design")
+    s.add_argument("design", help="design JSON (interchange format) or preset name, e.g. 'reference'")
+    s.add_argument("--pose", action="append", metavar="x,y,z,phi", help="pose of P (m, rad); repeatable")
+    s.add_argument("--cycle", type=int, metavar="N", help="N samples of the design's test cycle instead")
+    s.add_argument("--json", action="store_true", help="print JSON")
+    s.set_defaults(func=cmd_stiffness)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except CliError as e:
+        lines = str(e).splitlines() or ["unknown error"]
+        more = f" (and {len(lines) - 1} more problem{'s' if len(lines) > 2 else ''})" if len(lines) > 1 else ""
+        print(f"error: {lines[0]}{more}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,58 @@
+#!/usr/bin/env python3
+"""The project's two commands; needs only Python ≥ 3.11 with pip (no make).
+
+    python3 dev.py run    # install into .venv and run the service (for now: the evaluator demo)
+    python3 dev.py test   # install with test extras into .venv-test, lint, run the whole test suite
+
+Each command creates its own virtual environment on first use and reinstalls the
+project (editable) every time, so a changed dependency is always picked up.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import venv
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent
+
+
+def _venv(name: str, extras: str = "") -> Path:
+    path = ROOT / name
+    py = path / "bin" / "python"
+    if not py.exists():
+        print(f"creating {name} ...", flush=True)
+        venv.EnvBuilder(with_pip=True).create(path)
+    target = f"{ROOT}{extras}"
+    subprocess.run([str(py), "-m", "pip", "install", "-q", "--upgrade", "pip"], check=True)
+    subprocess.run([str(py), "-m", "pip", "install", "-q", "-e", target], check=True)
+    return path / "bin"
+
+
+def run(args: list[str]) -> int:
+    bindir = _venv(".venv")
+    cmd = [str(bindir / "smg"), "stiffness", "reference", "--cycle", "9"] if not args else [str(bindir / "smg"), *args]
+    return subprocess.call(cmd)
+
+
+def test(args: list[str]) -> int:
+    bindir = _venv(".venv-test", "[test]")
+    rc = subprocess.call([str(bindir / "ruff"), "check", "model", "optimizer", "app", "tests", "benchmarks", "dev.py"])
+    if rc != 0:
+        print("ruff check failed", flush=True)
+        return rc
+    env = dict(os.environ)
+    return subprocess.call([str(bindir / "python"), "-m", "pytest", *args], cwd=ROOT, env=env)
+
+
+def main() -> int:
+    if len(sys.argv) < 2 or sys.argv[1] not in ("run", "test"):
+        print(__doc__)
+        return 2
+    return {"run": run, "test": test}[sys.argv[1]](sys.argv[2:])
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,25 @@
+"""smg-design's mechanics: screws → springs → joints → Π-joint → robot → indices.
+
+Pure functions over NumPy arrays, batched over a leading designs × poses axis.
+The public entry point is :func:`evaluate_stiffness`.
+"""
+
+from .batch import DesignBatch
+from .design import SMGDesign, describe_validation_error, design_from_thesis_vector, preset
+from .evaluate import StiffnessResult, evaluate_stiffness
+from .stiffness_indices import stiffness_improvement_index, stiffness_indices
+from .test_cycle import cycle_poses, cycle_times
+
+__all__ = [
+    "DesignBatch",
+    "SMGDesign",
+    "StiffnessResult",
+    "cycle_poses",
+    "cycle_times",
+    "describe_validation_error",
+    "design_from_thesis_vector",
+    "evaluate_stiffness",
+    "preset",
+    "stiffness_improvement_index",
+    "stiffness_indices",
+]

@@ -1,0 +1,224 @@
+"""The generalized-spring condensation engine (MODEL.md §2, thesis (3.15)–(3.26)).
+
+An :class:`Assembly` holds rigid bodies, generalized springs attached to the bodies
+through joints, and the ground.  Its coordinates are grouped: the 6 SAD components of
+each free body (referred to the body's reference point) and the elastic joint
+coordinates β (one per passive joint freedom, 3.16–3.17).  The potential energy is
+``V = ½ Σ_springs uᵀ K_s u`` with each end plate's SAD a linear map of the coordinates,
+
+    u_plate = W(ref → plate point) u_body + Σ_k β_k s_k                      (3.17)
+
+so the Hessian is ``Σ Tᵀ K_s T`` (3.21–3.24).  Coordinates that carry no external load
+are condensed by a Schur complement (3.25–3.26).  The Π-joint (3.32), the robot's 6×6
+(3.40) and its elastodynamic stiffness (4.12) are all built with this class.
+
+Every array may carry leading batch axes ``...`` (designs × poses); they broadcast.
+A *locked* freedom (an actuated joint with its motor held) has no β: in a batch where
+some items lock a freedom that others leave passive, the locked items get a β that is
+decoupled from everything (zero screw, unit diagonal), which condensation removes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .screws import transfer
+
+__all__ = ["Assembly", "Body", "End", "condense"]
+
+
+@dataclass
+class Body:
+    """A rigid body whose SAD at `ref` is ``Σ_g terms[g] x_g`` (x_g: coordinate group g).
+
+    ref: (..., 3).  terms maps a group index to its (..., 6, size) matrix, or to None
+    for the identity (a free body's own six coordinates).  The ground has no terms.
+    """
+
+    name: str
+    ref: np.ndarray
+    terms: dict[int, np.ndarray | None] = field(default_factory=dict)
+
+    def map_at(self, point=None) -> dict[int, np.ndarray]:
+        """The body's SAD referred to `point` (default: `ref`) as {group: (..., 6, size)}."""
+        if point is None:
+            return {g: (np.eye(6) if m is None else m) for g, m in self.terms.items()}
+        w = transfer(self.ref, point)
+        return {g: (w if m is None else w @ m) for g, m in self.terms.items()}
+
+
+@dataclass
+class End:
+    """A spring's end plate: its SAD as {group: (..., 6, size)} over the coordinates."""
+
+    terms: dict[int, np.ndarray]
+
+
+class Assembly:
+    """Rigid bodies, joints and generalized springs; Hessian and condensation."""
+
+    def __init__(self) -> None:
+        self.names: list[str] = []
+        self.sizes: list[int] = []
+        self._pads: dict[int, np.ndarray] = {}
+        self._springs: list[tuple[np.ndarray, End, End, bool]] = []
+
+    # -- coordinates -------------------------------------------------------------
+    def _group(self, name: str, size: int) -> int:
+        if name in self.names:
+            raise ValueError(f"coordinate group {name!r} defined twice")
+        self.names.append(name)
+        self.sizes.append(size)
+        return len(self.names) - 1
+
+    @property
+    def size(self) -> int:
+        """Total number of coordinates."""
+        return int(sum(self.sizes))
+
+    def offsets(self) -> list[int]:
+        return list(np.cumsum([0] + self.sizes[:-1]))
+
+    def indices(self, *groups: str | Body) -> np.ndarray:
+        """Coordinate indices of the named groups (a Body stands for its own group)."""
+        off = self.offsets()
+        out = []
+        for g in groups:
+            name = g.name if isinstance(g, Body) else g
+            i = self.names.index(name)
+            out.extend(range(off[i], off[i] + self.sizes[i]))
+        return np.array(out, dtype=int)
+
+    def _joint_group(self, name: str, screws, passive) -> tuple[int, np.ndarray]:
+        """A group of β (or γ) for a joint's freedoms; locked ones decoupled (see module doc)."""
+        screws = np.asarray(screws, dtype=float)
+        k = screws.shape[-1]
+        g = self._group(name, k)
+        if passive is None:
+            return g, screws
+        passive = np.asarray(passive, dtype=bool)
+        passive = np.broadcast_to(passive, np.broadcast_shapes(passive.shape, screws.shape[:-2] + (k,)))
+        self._pads[g] = (~passive).astype(float)
+        return g, screws * passive[..., None, :]
+
+    # -- bodies ------------------------------------------------------------------
+    def ground(self, name: str = "ground") -> Body:
+        """The fixed frame: zero SAD."""
+        return Body(name, np.zeros(3), {})
+
+    def free_body(self, name: str, ref) -> Body:
+        """A rigid body with its own six SAD coordinates referred to `ref` (..., 3)."""
+        g = self._group(name, 6)
+        return Body(name, np.asarray(ref, dtype=float), {g: None})
+
+    def jointed_body(self, name: str, parent: Body, ref, screws, passive=None) -> Body:
+        """A rigid body joined to `parent` by a joint (rigid links, e.g. the WB–MP revolute).
+
+        ``u_body(ref) = W u_parent + Σ_k γ_k s_k`` (3.34): screws (..., 6, k) are the
+        joint's unit screws referred to `ref`; each passive freedom adds a coordinate
+        group ``name + ".joint"`` of size k; passive (..., k) bool, default all passive.
+        """
+        ref = np.asarray(ref, dtype=float)
+        terms = dict(parent.map_at(ref))
+        g, s = self._joint_group(name + ".joint", screws, passive)
+        terms[g] = s
+        return Body(name, ref, terms)
+
+    # -- springs -----------------------------------------------------------------
+    def attach(self, body: Body, point=None, screws=None, passive=None, name: str | None = None) -> End:
+        """A spring end plate on `body` at `point` (default: the body's reference point).
+
+        Without screws the plate is rigidly fixed to the body (or all freedoms locked).
+        With screws (..., 6, k) referred to `point`, the joint's passive freedoms add
+        the elastic coordinates β of (3.17) as group `name`.
+        """
+        terms = dict(body.map_at(point))
+        if screws is not None and np.asarray(screws).shape[-1] > 0:
+            if name is None:
+                name = f"beta{len(self.names)}"
+            g, s = self._joint_group(name, screws, passive)
+            terms[g] = s
+        return End(terms)
+
+    def add_spring(self, k, end_i: End, end_j: End, stacked: bool = False) -> None:
+        """Add a generalized spring (..., 12, 12) between two end plates (3.11).
+
+        With stacked=True the last batch axis of `k` (and of the ends' matrices) is a
+        set of springs between the same coordinates, summed (the members of a Π-joint).
+        A 6×6 `k` is a spring with one end grounded; only `end_i` is then used.
+        """
+        k = np.asarray(k, dtype=float)
+        self._springs.append((k, end_i, end_j, stacked))
+
+    # -- Hessian and condensation ----------------------------------------------------
+    def hessian(self) -> np.ndarray:
+        """The stiffness in all coordinates: ``Σ Tᵀ K_s T`` (3.21–3.24), (..., n, n)."""
+        off = self.offsets()
+        n = self.size
+        blocks: list[tuple[np.ndarray, np.ndarray]] = []
+        for k, end_i, end_j, stacked in self._springs:
+            groups = sorted(set(end_i.terms) | (set(end_j.terms) if k.shape[-1] == 12 else set()))
+            if not groups:
+                continue
+            idx = np.concatenate([np.arange(off[g], off[g] + self.sizes[g]) for g in groups])
+            ends = [end_i, end_j] if k.shape[-1] == 12 else [end_i]
+            rows = []
+            for end in ends:
+                parts = []
+                for g in groups:
+                    m = end.terms.get(g)
+                    if m is None:
+                        m = np.zeros((6, self.sizes[g]))
+                    parts.append(m)
+                shape = np.broadcast_shapes(*(p.shape[:-2] for p in parts))
+                rows.append(np.concatenate([np.broadcast_to(p, shape + p.shape[-2:]) for p in parts], axis=-1))
+            shape = np.broadcast_shapes(*(r.shape[:-2] for r in rows))
+            t = np.concatenate([np.broadcast_to(r, shape + r.shape[-2:]) for r in rows], axis=-2)
+            local = np.swapaxes(t, -1, -2) @ (k @ t)
+            if stacked:
+                local = local.sum(axis=-3)
+            blocks.append((idx, local))
+        shape = np.broadcast_shapes(*(b.shape[:-2] for _, b in blocks), *(p.shape[:-1] for p in self._pads.values()))
+        h = np.zeros(shape + (n, n))
+        for idx, local in blocks:
+            h[..., idx[:, None], idx[None, :]] += local
+        for g, pad in self._pads.items():
+            i = np.arange(off[g], off[g] + self.sizes[g])
+            h[..., i, i] += pad
+        return h
+
+    def condensed(self, *keep: str | Body) -> np.ndarray:
+        """The stiffness in the `keep` coordinates, every other one condensed (3.26)."""
+        return condense(self.hessian(), self.indices(*keep))
+
+
+def condense(h: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """Schur complement ``K_kk − K_kc K_cc⁻¹ K_ck`` of a batched stiffness (3.26).
+
+    h: (..., n, n); keep: indices of the kept coordinates.  Batch items whose condensed
+    block K_cc is singular (a mechanism no spring restrains) come out as NaN, to be
+    reported by the caller (the evaluator marks them "singular stiffness").
+    """
+    n = h.shape[-1]
+    keep = np.asarray(keep, dtype=int)
+    cond = np.setdiff1d(np.arange(n), keep)
+    kkk = h[..., keep[:, None], keep[None, :]]
+    if cond.size == 0:
+        return kkk
+    kcc = h[..., cond[:, None], cond[None, :]]
+    kck = h[..., cond[:, None], keep[None, :]]
+    try:
+        x = np.linalg.solve(kcc, kck)
+        bad = None
+    except np.linalg.LinAlgError:
+        # Some items are singular: find them (slow path, error case only), solve the rest.
+        bad = ~(np.linalg.cond(kcc) < 1e14)
+        kcc = np.where(bad[..., None, None], np.eye(cond.size), kcc)
+        x = np.linalg.solve(kcc, kck)
+    out = kkk - np.swapaxes(kck, -1, -2) @ x
+    out = 0.5 * (out + np.swapaxes(out, -1, -2))
+    if bad is not None:
+        out = np.where(bad[..., None, None], np.nan, out)
+    return out

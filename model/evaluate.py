@@ -1,0 +1,144 @@
+"""The batched elastostatic evaluator: the one public entry point (issue 2, item 8).
+
+``evaluate_stiffness(designs, poses)`` takes a batch of designs and a batch of poses
+(shared, or different per design) and returns the 6×6 Cartesian stiffness at P with
+shape (n_designs, n_poses, 6, 6), the indices of MODEL.md §5, the joint angles, the
+Π-joints' shear angles, the parallel-singularity margin and a mask with a reason for
+every pose that could not be evaluated.  No Python loop over designs or poses.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .batch import JOINTS, LIMBS, DesignBatch
+from .design import SMGDesign
+from .kinematics import inverse_kinematics, parallel_singularity_margin
+from .pi_joint import FLATTENED_TOL
+from .smg_stiffness import cartesian_stiffness, shear_angles
+from .stiffness_indices import stiffness_indices
+from .test_cycle import cycle_poses
+
+__all__ = ["StiffnessResult", "evaluate_stiffness", "as_batch"]
+
+
+@dataclass(frozen=True)
+class StiffnessResult:
+    """Evaluator output; leading axes (n_designs, n_poses).
+
+    poses (…, 4): x, y, z (m), φ (rad) of P.  K (…, 6, 6): SAD [θ; δ_P] → wrench
+    [n_P; f] in F0 (N·m, N, N/m blocks).  kappa_t (N), kappa_r (N·m), lambda_min_k22
+    (N/m), lambda_min_k11 (N·m/rad).  theta (…, 2, 4): per limb [θ1, θ2, θ3, θ4] (rad).
+    shear_deg (…, 2 limbs, 2 joints): proximal, distal shear angles.
+    singularity_margin_deg (…): angle from the parallel singularity (§7).
+    ok (…) bool: K was computed; reason (…) str: why not ('' when ok).
+    Entries that are not ok hold NaN, always with a reason.
+    """
+
+    names: list[str]
+    poses: np.ndarray
+    K: np.ndarray
+    kappa_t: np.ndarray
+    kappa_r: np.ndarray
+    lambda_min_k22: np.ndarray
+    lambda_min_k11: np.ndarray
+    theta: np.ndarray
+    shear_deg: np.ndarray
+    singularity_margin_deg: np.ndarray
+    ok: np.ndarray
+    reason: np.ndarray
+
+    @property
+    def reachable(self) -> np.ndarray:
+        """Alias of `ok`: the pose is reachable and the stiffness was computed."""
+        return self.ok
+
+
+def as_batch(designs) -> DesignBatch:
+    """A DesignBatch from a DesignBatch, an SMGDesign or a sequence of SMGDesign."""
+    if isinstance(designs, DesignBatch):
+        return designs
+    if isinstance(designs, SMGDesign):
+        designs = [designs]
+    return DesignBatch.from_designs(designs)
+
+
+def _poses(batch: DesignBatch, poses, cycle):
+    nd = len(batch)
+    if cycle is not None:
+        if poses is not None:
+            raise ValueError("give either poses or cycle, not both")
+        return cycle_poses(batch.reference_pose, batch.rotation_ratio, cycle)
+    if poses is None:
+        return batch.reference_pose[:, None, :]
+    p = np.asarray(poses, dtype=float)
+    if p.ndim == 1:
+        p = p[None, :]
+    if p.shape[-1] != 4:
+        raise ValueError(f"poses: expected (..., 4) arrays of (x, y, z, phi), got shape {p.shape}")
+    if p.ndim == 2:
+        p = np.broadcast_to(p, (nd,) + p.shape)
+    if p.ndim != 3 or p.shape[0] != nd:
+        raise ValueError(f"poses: expected (n_poses, 4) or (n_designs={nd}, n_poses, 4), got {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError("poses: non-finite coordinates")
+    return p
+
+
+def evaluate_stiffness(designs, poses=None, *, cycle: int | None = None) -> StiffnessResult:
+    """Cartesian stiffness and indices of every design at every pose.
+
+    designs: DesignBatch, SMGDesign or a sequence of them (n_designs).
+    poses: None (each design's reference pose), (n_poses, 4) shared by all designs, or
+    (n_designs, n_poses, 4); or cycle=n for n samples of each design's test cycle.
+    """
+    batch = as_batch(designs)
+    p = _poses(batch, poses, cycle)
+    nd, npose = p.shape[:2]
+    g = batch.geometry.map(lambda a: np.asarray(a)[:, None])
+    theta, reach = inverse_kinematics(g, p)
+    alpha = batch.alpha[:, None]
+    shear = shear_angles(theta, alpha)
+
+    reason = np.broadcast_to(batch.reason[:, None], (nd, npose)).copy()
+    for j, limb in enumerate(LIMBS):
+        reason[~reach[..., j] & (reason == "")] = f"pose unreachable by limb {limb}"
+    with np.errstate(invalid="ignore"):
+        flat = np.abs(np.cos(shear)) < FLATTENED_TOL
+    for j, limb in enumerate(LIMBS):
+        for k, joint in enumerate(JOINTS):
+            reason[flat[..., j, k] & (reason == "")] = f"{joint} Π-joint of limb {limb} flattened"
+    ok = reason == ""
+
+    k_full = np.full((nd, npose, 6, 6), np.nan)
+    vidx = np.nonzero(batch.valid)[0]
+    if vidx.size:
+        sub = batch if vidx.size == nd else batch.take(vidx)
+        oks = ok[vidx]
+        theta_s = np.where(oks[..., None, None], theta[vidx], sub.theta_ref[:, None])
+        pose_s = np.where(oks[..., None], p[vidx], sub.reference_pose[:, None])
+        k, _ = cartesian_stiffness(
+            sub.geometry.map(lambda a: np.asarray(a)[:, None]), theta_s, pose_s, sub.alpha[:, None], sub.k_art,
+            sub.members,
+        )
+        k_full[vidx] = np.where(oks[..., None, None], k, np.nan)
+    singular = ok & ~np.all(np.isfinite(k_full), axis=(-1, -2))
+    reason[singular] = "singular stiffness (a mechanism not restrained by any member)"
+    ok &= ~singular
+    idx = stiffness_indices(k_full)
+    return StiffnessResult(
+        names=list(batch.names),
+        poses=p,
+        K=k_full,
+        kappa_t=idx.kappa_t,
+        kappa_r=idx.kappa_r,
+        lambda_min_k22=idx.lambda_min_k22,
+        lambda_min_k11=idx.lambda_min_k11,
+        theta=theta,
+        shear_deg=np.degrees(shear),
+        singularity_margin_deg=parallel_singularity_margin(theta, p[..., 3]),
+        ok=ok,
+        reason=reason,
+    )
