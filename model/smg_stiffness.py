@@ -61,12 +61,13 @@ def limb_pi_joint_stiffness(pts: LimbPoints, theta, alpha, k_art, members):
     return out, np.stack(flat, axis=-1)
 
 
-def robot_assembly(pts: LimbPoints, pose, k_prox, k_dist) -> Assembly:
+def robot_assembly(pts: LimbPoints, pose, k_prox, k_dist, ref_point=None) -> Assembly:
     """The engine assembly of the whole robot (coordinates EB_I, EB_II, MP, γ_I, γ_II).
 
-    pts: (..., 2, 3) limb points; pose (..., 4); k_prox, k_dist (..., 2, 12, 12) in F0.
+    pts: (..., 2, 3) limb points; pose (..., 4); k_prox, k_dist (..., 2, 12, 12) in F0;
+    ref_point (..., 3): the MP's reference point (default P).
     """
-    p = np.asarray(pose, dtype=float)[..., :3]
+    p = np.asarray(pose, dtype=float)[..., :3] if ref_point is None else np.asarray(ref_point, dtype=float)
     asm = Assembly()
     ground = asm.ground()
     mp = asm.free_body("MP", p)
@@ -80,16 +81,17 @@ def robot_assembly(pts: LimbPoints, pose, k_prox, k_dist) -> Assembly:
     return asm
 
 
-def cartesian_stiffness(g: GeometryArrays, theta, pose, alpha, k_art, members):
+def cartesian_stiffness(g: GeometryArrays, theta, pose, alpha, k_art, members, ref_point=None):
     """The 6×6 Cartesian stiffness at P (3.40), its SAD ``[θ; δ_P]`` in F0: (..., 6, 6).
 
     g: geometry broadcastable with pose[..., 0]; theta (..., 2, 4) from inverse
     kinematics; alpha (..., 2, 2); k_art = (proximal, distal) articulated members and
     members = (proximal, distal) PiJointMembers, design axis first.
+    ref_point (..., 3): refer the MP's SAD to this point instead of P.
     Returns (K, flattened (..., 2, 2)); items with a flattened Π-joint are NaN.
     """
     pts = limb_points(g, theta)
     (k_prox, k_dist), flattened = limb_pi_joint_stiffness(pts, theta, alpha, k_art, members)
-    k = robot_assembly(pts, pose, k_prox, k_dist).condensed("MP")
+    k = robot_assembly(pts, pose, k_prox, k_dist, ref_point).condensed("MP")
     bad = np.any(flattened, axis=(-1, -2))
     return np.where(bad[..., None, None], np.nan, k), flattened
