@@ -157,13 +157,19 @@ class Assembly:
         """The stiffness in all coordinates: ``Σ Tᵀ K_s T`` (3.21–3.24), (..., n, n)."""
         off = self.offsets()
         n = self.size
-        blocks: list[tuple[np.ndarray, np.ndarray]] = []
+        blocks: list[tuple[list, np.ndarray]] = []
         for k, end_i, end_j, stacked in self._springs:
-            groups = sorted(set(end_i.terms) | (set(end_j.terms) if k.shape[-1] == 12 else set()))
-            if not groups:
-                continue
-            idx = np.concatenate([np.arange(off[g], off[g] + self.sizes[g]) for g in groups])
             ends = [end_i, end_j] if k.shape[-1] == 12 else [end_i]
+            # a grounded end (no coordinates) contributes nothing: keep the other's block
+            live = [e for e, end in enumerate(ends) if end.terms]
+            if not live:
+                continue
+            if len(live) < len(ends):
+                e = live[0]
+                k = k[..., 6 * e : 6 * e + 6, 6 * e : 6 * e + 6]
+                ends = [ends[e]]
+            groups = sorted(set().union(*(end.terms for end in ends)))
+            runs = _runs([(off[g], self.sizes[g]) for g in groups])
             rows = []
             for end in ends:
                 parts = []
@@ -176,14 +182,21 @@ class Assembly:
                 rows.append(np.concatenate([np.broadcast_to(p, shape + p.shape[-2:]) for p in parts], axis=-1))
             shape = np.broadcast_shapes(*(r.shape[:-2] for r in rows))
             t = np.concatenate([np.broadcast_to(r, shape + r.shape[-2:]) for r in rows], axis=-2)
-            local = np.swapaxes(t, -1, -2) @ (k @ t)
+            local = np.ascontiguousarray(np.swapaxes(t, -1, -2)) @ (k @ t)
             if stacked:
                 local = local.sum(axis=-3)
-            blocks.append((idx, local))
+            blocks.append((runs, local))
         shape = np.broadcast_shapes(*(b.shape[:-2] for _, b in blocks), *(p.shape[:-1] for p in self._pads.values()))
-        h = np.zeros(shape + (n, n))
-        for idx, local in blocks:
-            h[..., idx[:, None], idx[None, :]] += local
+        whole = [i for i, (runs, _) in enumerate(blocks) if len(runs) == 1 and runs[0][0] == slice(0, n)]
+        if whole:  # a spring that covers every coordinate in order: start from it, no scatter
+            h = np.array(np.broadcast_to(blocks[whole[0]][1], shape + (n, n)))
+            blocks = blocks[: whole[0]] + blocks[whole[0] + 1 :]
+        else:
+            h = np.zeros(shape + (n, n))
+        for runs, local in blocks:  # slice-wise scatter: contiguous runs of coordinates
+            for g1, l1 in runs:
+                for g2, l2 in runs:
+                    h[..., g1, g2] += local[..., l1, l2]
         for g, pad in self._pads.items():
             i = np.arange(off[g], off[g] + self.sizes[g])
             h[..., i, i] += pad
@@ -192,6 +205,56 @@ class Assembly:
     def condensed(self, *keep: str | Body) -> np.ndarray:
         """The stiffness in the `keep` coordinates, every other one condensed (3.26)."""
         return condense(self.hessian(), self.indices(*keep))
+
+
+def _runs(spans: list[tuple[int, int]]) -> list[tuple[slice, slice]]:
+    """Merge sorted (offset, size) spans into contiguous runs: [(global slice, local slice)]."""
+    runs: list[list[int]] = []
+    local = 0
+    for start, size in spans:
+        if runs and runs[-1][0] + runs[-1][2] == start:
+            runs[-1][2] += size
+        else:
+            runs.append([start, local, size])
+        local += size
+    return [(slice(g, g + n), slice(lo, lo + n)) for g, lo, n in runs]
+
+
+#: Batches at least this large with at most this many condensed coordinates are solved
+#: by elimination vectorized over the batch (LAPACK's per-matrix call costs ~1.5 µs).
+_VECTOR_SOLVE_MIN = 64
+_VECTOR_SOLVE_MAX_N = 24
+
+
+def _solve_spd(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Solve ``a x = b`` for symmetric positive definite a (..., n, n), b (..., n, k).
+
+    Gaussian elimination without pivoting (stable for SPD), a Python loop over the n
+    columns with every step vectorized over the batch.  Returns x and a mask of the
+    items whose pivots were not positive (singular or indefinite: x is meaningless there).
+    """
+    a = np.array(a, dtype=float)
+    b = np.array(b, dtype=float)
+    n = a.shape[-1]
+    scale = np.max(np.abs(np.diagonal(a, axis1=-2, axis2=-1)), axis=-1)
+    bad = ~(scale > 0)
+    pivots = []
+    for k in range(n):
+        piv = a[..., k, k]
+        bad |= ~(piv > 1e-13 * scale)
+        piv = np.where(bad, 1.0, piv)
+        pivots.append(piv)
+        if k + 1 < n:
+            f = a[..., k + 1 :, k] / piv[..., None]
+            a[..., k + 1 :, k + 1 :] -= f[..., :, None] * a[..., None, k, k + 1 :]
+            b[..., k + 1 :, :] -= f[..., :, None] * b[..., None, k, :]
+    x = np.empty_like(b)
+    for k in range(n - 1, -1, -1):
+        acc = b[..., k, :]
+        if k + 1 < n:
+            acc = acc - np.einsum("...j,...jk->...k", a[..., k, k + 1 :], x[..., k + 1 :, :])
+        x[..., k, :] = acc / pivots[k][..., None]
+    return x, bad
 
 
 def condense(h: np.ndarray, keep: np.ndarray) -> np.ndarray:
@@ -209,14 +272,18 @@ def condense(h: np.ndarray, keep: np.ndarray) -> np.ndarray:
         return kkk
     kcc = h[..., cond[:, None], cond[None, :]]
     kck = h[..., cond[:, None], keep[None, :]]
-    try:
-        x = np.linalg.solve(kcc, kck)
-        bad = None
-    except np.linalg.LinAlgError:
-        # Some items are singular: find them (slow path, error case only), solve the rest.
-        bad = ~(np.linalg.cond(kcc) < 1e14)
-        kcc = np.where(bad[..., None, None], np.eye(cond.size), kcc)
-        x = np.linalg.solve(kcc, kck)
+    if kcc.ndim > 2 and int(np.prod(kcc.shape[:-2])) >= _VECTOR_SOLVE_MIN and cond.size <= _VECTOR_SOLVE_MAX_N:
+        x, bad = _solve_spd(kcc, kck)
+        bad = bad if bad.any() else None
+    else:
+        try:
+            x = np.linalg.solve(kcc, kck)
+            bad = None
+        except np.linalg.LinAlgError:
+            # Some items are singular: find them (slow path, error case only), solve the rest.
+            bad = ~(np.linalg.cond(kcc) < 1e14)
+            kcc = np.where(bad[..., None, None], np.eye(cond.size), kcc)
+            x = np.linalg.solve(kcc, kck)
     out = kkk - np.swapaxes(kck, -1, -2) @ x
     out = 0.5 * (out + np.swapaxes(out, -1, -2))
     if bad is not None:

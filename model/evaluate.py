@@ -17,11 +17,16 @@ from .batch import JOINTS, LIMBS, DesignBatch
 from .design import SMGDesign
 from .kinematics import inverse_kinematics, parallel_singularity_margin
 from .pi_joint import FLATTENED_TOL
-from .smg_stiffness import cartesian_stiffness, shear_angles
+from .smg_stiffness import cartesian_stiffness, limb_fourier_coefficients, shear_angles
 from .stiffness_indices import stiffness_indices
 from .test_cycle import cycle_poses
 
-__all__ = ["StiffnessResult", "evaluate_stiffness", "as_batch"]
+__all__ = ["StiffnessResult", "evaluate_stiffness", "as_batch", "FOURIER_MIN_POSES"]
+
+#: From this many poses per design on, the Π-joints are interpolated (exactly) from a few
+#: engine evaluations per design (`limb_fourier_coefficients`) instead of being
+#: assembled at every pose; below it, assembling them directly is cheaper.
+FOURIER_MIN_POSES = 16
 
 
 @dataclass(frozen=True)
@@ -119,9 +124,11 @@ def evaluate_stiffness(designs, poses=None, *, cycle: int | None = None) -> Stif
         oks = ok[vidx]
         theta_s = np.where(oks[..., None, None], theta[vidx], sub.theta_ref[:, None])
         pose_s = np.where(oks[..., None], p[vidx], sub.reference_pose[:, None])
+        # many poses per design: interpolate the Π-joints exactly from a few samples
+        fourier = limb_fourier_coefficients(sub.alpha, sub.k_art, sub.members) if npose >= FOURIER_MIN_POSES else None
         k, _ = cartesian_stiffness(
             sub.geometry.map(lambda a: np.asarray(a)[:, None]), theta_s, pose_s, sub.alpha[:, None], sub.k_art,
-            sub.members,
+            sub.members, limb_fourier=fourier,
         )
         k_full[vidx] = np.where(oks[..., None, None], k, np.nan)
     singular = ok & ~np.all(np.isfinite(k_full), axis=(-1, -2))

@@ -26,6 +26,7 @@ __all__ = [
     "inverse_kinematics",
     "forward_kinematics",
     "limb_points",
+    "base_points",
     "parallel_singularity_margin",
 ]
 
@@ -121,27 +122,43 @@ class LimbPoints:
     a: np.ndarray
 
 
-def limb_points(g: GeometryArrays, theta) -> LimbPoints:
-    """Directions and points of both limbs from joint angles theta (..., 2, ≥3)."""
-    theta = np.asarray(theta, dtype=float)
-    t1, t2, t3 = theta[..., 0], theta[..., 1], theta[..., 2]
-    u = np.stack([np.cos(t1), np.sin(t1), np.zeros_like(t1)], axis=-1)
-    n = np.stack([-np.sin(t1), np.cos(t1), np.zeros_like(t1)], axis=-1)
-    d2 = np.cos(t2)[..., None] * u + np.sin(t2)[..., None] * E_Z
-    d3 = np.cos(t3)[..., None] * u + np.sin(t3)[..., None] * E_Z
+def base_points(g: GeometryArrays) -> np.ndarray:
+    """The limbs' base-axis points O_I0 = 0, O_II0 = (l0, 0, 0): (..., 2, 3)."""
     l0 = np.asarray(g.l0, dtype=float)
     zero = np.zeros_like(l0)
-    o0 = np.stack(
-        [np.stack(np.broadcast_arrays(zero, zero, zero), -1), np.stack(np.broadcast_arrays(l0, zero, zero), -1)],
-        axis=-2,
+    return np.stack(
+        [np.stack([zero, zero, zero], -1), np.stack([l0, zero, zero], -1)], axis=-2
     )
+
+
+def limb_points(g: GeometryArrays, theta, frame: str = "F0") -> LimbPoints:
+    """Directions and points of both limbs from joint angles theta (..., 2, ≥3).
+
+    frame="F0": components in the base frame; frame="limb": each limb's in its own frame
+    (origin O_J0, axes u_J, n_J, e_z), where u = (1, 0, 0), n = (0, 1, 0).
+    """
+    theta = np.asarray(theta, dtype=float)
+    t1, t2, t3 = theta[..., 0], theta[..., 1], theta[..., 2]
+    if frame == "F0":
+        u = np.stack([np.cos(t1), np.sin(t1), np.zeros_like(t1)], axis=-1)
+        n = np.stack([-np.sin(t1), np.cos(t1), np.zeros_like(t1)], axis=-1)
+        o0 = base_points(g)
+    elif frame == "limb":
+        u = np.broadcast_to(np.array([1.0, 0.0, 0.0]), t1.shape + (3,))
+        n = np.broadcast_to(np.array([0.0, 1.0, 0.0]), t1.shape + (3,))
+        o0 = np.zeros(3)
+    else:
+        raise ValueError(f"frame must be 'F0' or 'limb', got {frame!r}")
+    d2 = np.cos(t2)[..., None] * u + np.sin(t2)[..., None] * E_Z
+    d3 = np.cos(t3)[..., None] * u + np.sin(t3)[..., None] * E_Z
     col = lambda v: np.asarray(v, dtype=float)[..., None, None]  # noqa: E731
     o1 = o0 + col(g.l1) * u + col(g.a1) * E_Z
     o2 = o1 + col(g.l2) * d2
     o3 = o2 + col(g.l3) * d3
-    w = np.stack(np.broadcast_arrays(zero, np.asarray(g.w_II, dtype=float)), axis=-1)[..., None]
+    w_ii = np.asarray(g.w_II, dtype=float)
+    w = np.stack([np.zeros_like(w_ii), w_ii], axis=-1)[..., None]
     a = o3 + w * u
-    return LimbPoints(u, n, d2, d3, o0, o1, o2, o3, a)
+    return LimbPoints(u, n, d2, d3, np.broadcast_to(o0, o1.shape), o1, o2, o3, a)
 
 
 def forward_kinematics(g: GeometryArrays, theta) -> tuple[np.ndarray, np.ndarray]:

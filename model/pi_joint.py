@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import trig_interp
 from .assembly import Assembly
 from .screws import rotate_stiffness
 from .springs import beam_stiffness_local
@@ -38,6 +39,8 @@ __all__ = [
     "articulated_members",
     "pi_joint_local",
     "pi_joint_direct",
+    "pi_joint_fourier",
+    "pi_joint_from_fourier",
     "joint_frame",
     "pi_joint_stiffness",
     "FLATTENED_TOL",
@@ -71,6 +74,20 @@ class PiJointMembers:
     def take(self, idx) -> PiJointMembers:
         """The designs at `idx` (an index into the leading axis)."""
         return PiJointMembers(*(np.asarray(getattr(self, f))[idx] for f in self.__dataclass_fields__))
+
+    def with_axes(self, count: int) -> PiJointMembers:
+        """The same construction with `count` new batch axes after the existing ones
+        (before the member axis), so that it broadcasts against poses, limbs, samples."""
+
+        def ins(a, tail):
+            a = np.asarray(a)
+            cut = a.ndim - tail
+            return a.reshape(a.shape[:cut] + (1,) * count + a.shape[cut:])
+
+        return PiJointMembers(
+            ins(self.k_local, 3), ins(self.line, 1), ins(self.offset, 1), ins(self.active, 1),
+            ins(self.spacing, 0), ins(self.length, 0), ins(self.passive, 1),
+        )
 
 
 def member_stiffness_local(length, ea, gj, ei_n, ei_p) -> np.ndarray:
@@ -132,6 +149,28 @@ def pi_joint_local(k_art, members: PiJointMembers, q_local) -> np.ndarray:
         k_art, asm.attach(body1, r), asm.attach(body2, c2[..., None, :] + r), stacked=True
     )
     return asm.hessian()
+
+
+def pi_joint_fourier(k_art, members: PiJointMembers) -> np.ndarray:
+    """Coefficients of the Π-joint 12×12 as a function of the short side's angle.
+
+    With ``q_local = (cos ψ, sin ψ, 0)`` (ψ = θ − α, the angle from d to q), every entry
+    of :func:`pi_joint_local` is a trigonometric polynomial of degree 2 in ψ: the transfer
+    W is linear in the hinge offset ``ℓ (s/2) q + b n``, so Wᵀ K W is quadratic in
+    (cos ψ, sin ψ).  Five engine evaluations determine it exactly (`model.trig_interp`).
+    Returns (..., 5, 12, 12); see :func:`pi_joint_from_fourier`.
+    """
+    psi = trig_interp.sample_angles(2)
+    q = np.stack([np.cos(psi), np.sin(psi), np.zeros_like(psi)], axis=-1)
+    k_art = np.asarray(k_art)
+    samples = pi_joint_local(k_art[..., None, :, :, :], members.with_axes(1), q)  # (..., 5, 12, 12)
+    return trig_interp.fit(samples, 2)
+
+
+def pi_joint_from_fourier(coef, angle) -> np.ndarray:
+    """The Π-joint 12×12 in its frame at short-side angle ψ (...,) from its coefficients
+    (..., 5, 12, 12) of :func:`pi_joint_fourier`: (..., 12, 12)."""
+    return trig_interp.evaluate(coef, angle, 2)
 
 
 def pi_joint_direct(members: PiJointMembers, q_local) -> np.ndarray:

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["StiffnessIndices", "stiffness_indices", "stiffness_improvement_index"]
+__all__ = ["StiffnessIndices", "stiffness_indices", "stiffness_improvement_index", "eigvalsh3_min"]
 
 
 @dataclass(frozen=True)
@@ -31,6 +31,25 @@ class StiffnessIndices:
     lambda_min_k11: np.ndarray
 
 
+def eigvalsh3_min(a) -> np.ndarray:
+    """Least eigenvalue of symmetric 3×3 matrices, closed form (Smith 1961): (..., 3, 3) -> (...).
+
+    Elementwise over the batch (no LAPACK call per matrix); absolute error ~ eps·‖A‖.
+    """
+    a = np.asarray(a, dtype=float)
+    a00, a11, a22 = a[..., 0, 0], a[..., 1, 1], a[..., 2, 2]
+    a01, a02, a12 = a[..., 0, 1], a[..., 0, 2], a[..., 1, 2]
+    q = (a00 + a11 + a22) / 3
+    b00, b11, b22 = a00 - q, a11 - q, a22 - q
+    p2 = (b00**2 + b11**2 + b22**2 + 2 * (a01**2 + a02**2 + a12**2)) / 6
+    p = np.sqrt(p2)
+    det = b00 * (b11 * b22 - a12**2) - a01 * (a01 * b22 - a12 * a02) + a02 * (a01 * a12 - b11 * a02)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        r = np.where(p > 0, det / (2 * p**3), 0.0)
+    phi = np.arccos(np.clip(r, -1.0, 1.0)) / 3
+    return q + 2 * p * np.cos(phi + 2 * np.pi / 3)
+
+
 def stiffness_indices(k) -> StiffnessIndices:
     """The indices of (3.49) and the plain λ_min of the diagonal blocks; k: (..., 6, 6)."""
     k = np.asarray(k, dtype=float)
@@ -40,7 +59,7 @@ def stiffness_indices(k) -> StiffnessIndices:
     gn = k11 @ k11 + k12 @ k12t
     four = np.stack([gf, gn, k22, k11], axis=-3)
     ok = np.all(np.isfinite(four), axis=(-1, -2))
-    lam = np.linalg.eigvalsh(np.where(ok[..., None, None], four, 0.0))[..., 0]
+    lam = eigvalsh3_min(np.where(ok[..., None, None], four, 0.0))
     lam = np.where(ok, lam, np.nan)
     return StiffnessIndices(
         np.sqrt(np.maximum(lam[..., 0], 0.0)),

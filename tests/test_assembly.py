@@ -123,3 +123,28 @@ def test_singular_condensation_is_reported_as_nan():
     h = np.stack([np.diag([1.0, 2.0, 3.0]), np.diag([1.0, 0.0, 3.0])])
     out = condense(h, np.array([0]))
     assert np.allclose(out[0], 1.0) and np.all(np.isnan(out[1]))
+
+
+def test_vectorized_spd_solve_matches_lapack_and_flags_singular():
+    from model.assembly import _solve_spd
+
+    rng = np.random.default_rng(1)
+    a = rng.standard_normal((200, 9, 9))
+    a = a @ np.swapaxes(a, -1, -2) + 0.1 * np.eye(9)
+    a *= rng.uniform(1, 1e8, (200, 1, 1))
+    b = rng.standard_normal((200, 9, 4))
+    a[3] = 0.0
+    x, bad = _solve_spd(a, b)
+    assert bad[3] and bad.sum() == 1
+    ok = ~bad
+    assert np.allclose(x[ok], np.linalg.solve(a[ok], b[ok]), rtol=1e-8, atol=0)
+
+
+def test_large_batch_condensation_equals_one_by_one():
+    rng = np.random.default_rng(2)
+    h = rng.standard_normal((100, 10, 10))
+    h = h @ np.swapaxes(h, -1, -2) + np.eye(10)
+    keep = np.array([0, 4, 7])
+    big = condense(h, keep)
+    for i in (0, 57, 99):
+        assert np.allclose(big[i], condense(h[i], keep), rtol=1e-10)

@@ -12,6 +12,8 @@ from model.pi_joint import (
     articulated_members,
     member_stiffness_local,
     pi_joint_direct,
+    pi_joint_fourier,
+    pi_joint_from_fourier,
     pi_joint_local,
     pi_joint_stiffness,
 )
@@ -89,6 +91,21 @@ def test_two_level_build_equals_direct_condensation():
             a = pi_joint_local(articulated_members(m), m, q)
             b = pi_joint_direct(m, q)
             assert np.allclose(a, b, rtol=1e-10, atol=1e-7 * np.abs(a).max())
+
+
+def test_fourier_interpolation_is_exact():
+    """The Π-joint is a degree-2 trigonometric polynomial of the short-side angle."""
+    d = preset()
+    rng = np.random.default_rng(9)
+    for joint in ("proximal", "distal"):
+        m, _ = joint_members([d], joint)
+        m = m.take(0)
+        kart = articulated_members(m)
+        coef = pi_joint_fourier(kart, m)
+        for psi in rng.uniform(-np.pi, np.pi, 6):
+            q = np.array([np.cos(psi), np.sin(psi), 0.0])
+            direct = pi_joint_local(kart, m, q)
+            assert np.allclose(pi_joint_from_fourier(coef, psi), direct, rtol=1e-10, atol=1e-9 * np.abs(direct).max())
 
 
 def joint_in_f0(shear_deg, rng_seed=0):

@@ -7,7 +7,7 @@ from fe_frame import scaled_error
 from fe_models import smg_frame
 from model import DesignBatch, design_from_thesis_vector, evaluate_stiffness, preset, stiffness_indices
 from model.kinematics import LimbPoints, inverse_kinematics, limb_points
-from model.smg_stiffness import cartesian_stiffness, limb_pi_joint_stiffness, robot_assembly
+from model.smg_stiffness import cartesian_stiffness, limb_pi_joint_stiffness, pi_joints_in_f0, robot_assembly
 from model.screws import transfer
 from model.test_cycle import cycle_poses
 
@@ -64,12 +64,15 @@ def test_rotating_the_whole_robot_about_z_rotates_k():
     rz = np.array([[np.cos(beta), -np.sin(beta), 0], [np.sin(beta), np.cos(beta), 0], [0, 0, 1.0]])
     pts = limb_points(g, theta)
     alpha = b.alpha[:, None]
-    k_ref = robot_assembly(pts, p, *limb_pi_joint_stiffness(pts, theta, alpha, b.k_art, b.members)[0]).condensed("MP")
+    springs = pi_joints_in_f0(theta, limb_pi_joint_stiffness(theta, alpha, b.k_art, b.members)[0])
+    k_ref = robot_assembly(pts, p, *springs).condensed("MP")
+    # the same robot, every point, direction and spring turned about Z by β
     rot_pts = LimbPoints(*(getattr(pts, f) @ rz.T for f in pts.__dataclass_fields__))
     rot_pose = np.concatenate([p[..., :3] @ rz.T, p[..., 3:] + beta], axis=-1)
-    k_rot = robot_assembly(
-        rot_pts, rot_pose, *limb_pi_joint_stiffness(rot_pts, theta, alpha, b.k_art, b.members)[0]
-    ).condensed("MP")
+    rot_theta = theta.copy()
+    rot_theta[..., 0] += beta
+    rot_springs = pi_joints_in_f0(rot_theta, limb_pi_joint_stiffness(rot_theta, alpha, b.k_art, b.members)[0])
+    k_rot = robot_assembly(rot_pts, rot_pose, *rot_springs).condensed("MP")
     big = np.kron(np.eye(2), rz)
     assert np.allclose(k_rot[0, 0], big @ k_ref[0, 0] @ big.T, rtol=1e-9, atol=1e-9 * np.abs(k_ref).max())
 
@@ -86,20 +89,22 @@ def _variants():
 
 
 def test_batched_equals_one_by_one():
-    """Designs with different geometry and member counts, poses differing per design."""
+    """Designs with different geometry and member counts, poses differing per design.
+    17 poses per design: the batch interpolates its Π-joints (pi_joint_fourier), the
+    single evaluations assemble them directly."""
     designs = _variants()
     rng = np.random.default_rng(4)
     poses = np.stack(
         [
-            np.column_stack([np.full(4, d.reference_pose.x), rng.uniform(-0.1, 0.1, 4),
-                             rng.uniform(0.95, 0.99, 4), rng.uniform(-0.6, 0.6, 4)])
+            np.column_stack([np.full(17, d.reference_pose.x), rng.uniform(-0.1, 0.1, 17),
+                             rng.uniform(0.95, 0.99, 17), rng.uniform(-0.6, 0.6, 17)])
             for d in designs
         ]
     )
     batch = evaluate_stiffness(designs, poses)
     assert batch.ok.all()
     for i, d in enumerate(designs):
-        for j in range(4):
+        for j in range(0, 17, 4):
             one = evaluate_stiffness(d, poses[i, j][None])
             assert np.allclose(batch.K[i, j], one.K[0, 0], rtol=1e-12, atol=1e-9 * np.abs(one.K).max())
             assert np.isclose(batch.kappa_t[i, j], one.kappa_t[0, 0], rtol=1e-12)
@@ -140,3 +145,27 @@ def test_index_reduction_equals_the_long_construction():
         assert np.isclose(idx.kappa_r, np.sqrt(mu.min()), rtol=1e-9)
         assert np.isclose(idx.lambda_min_k22, np.linalg.eigvalsh(k22)[0], rtol=1e-12)
         assert np.isclose(idx.lambda_min_k11, np.linalg.eigvalsh(k11)[0], rtol=1e-12)
+
+
+def test_limb_by_limb_condensation_equals_whole_robot():
+    """Condensing each limb to the MP and adding == condensing the 20-coordinate robot (3.40)."""
+    b, g, p, theta = _parts(preset(), ASYM)
+    kp, _ = cartesian_stiffness(g, theta, p, b.alpha[:, None], b.k_art, b.members)
+    pts = limb_points(g, theta)
+    springs = pi_joints_in_f0(theta, limb_pi_joint_stiffness(theta, b.alpha[:, None], b.k_art, b.members)[0])
+    whole = robot_assembly(pts, p, *springs)
+    assert whole.size == 20
+    assert np.allclose(whole.condensed("MP"), kp, rtol=1e-10, atol=1e-9 * np.abs(kp).max())
+
+
+def test_closed_form_least_eigenvalue():
+    from model.stiffness_indices import eigvalsh3_min
+
+    rng = np.random.default_rng(0)
+    a = rng.standard_normal((1000, 3, 3))
+    a = a @ np.swapaxes(a, -1, -2) * rng.uniform(1, 1e6, (1000, 1, 1))
+    a[0] = np.diag([3.0, 3.0, 3.0])  # repeated eigenvalue
+    a[1] = np.diag([1e5, 2e5, 7.0])
+    ref = np.linalg.eigvalsh(a)[:, 0]
+    top = np.linalg.eigvalsh(a)[:, -1]
+    assert np.all(np.abs(eigvalsh3_min(a) - ref) <= 1e-12 * top)
