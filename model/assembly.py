@@ -62,7 +62,7 @@ class Assembly:
     def __init__(self) -> None:
         self.names: list[str] = []
         self.sizes: list[int] = []
-        self._pads: dict[int, np.ndarray] = {}
+        self._locks: dict[int, np.ndarray] = {}
         self._springs: list[tuple[np.ndarray, End, End, bool]] = []
 
     # -- coordinates -------------------------------------------------------------
@@ -96,12 +96,11 @@ class Assembly:
         screws = np.asarray(screws, dtype=float)
         k = screws.shape[-1]
         g = self._group(name, k)
-        if passive is None:
-            return g, screws
-        passive = np.asarray(passive, dtype=bool)
-        passive = np.broadcast_to(passive, np.broadcast_shapes(passive.shape, screws.shape[:-2] + (k,)))
-        self._pads[g] = (~passive).astype(float)
-        return g, screws * passive[..., None, :]
+        if passive is not None:
+            passive = np.asarray(passive, dtype=bool)
+            if not passive.all():
+                self._locks[g] = passive
+        return g, screws
 
     # -- bodies ------------------------------------------------------------------
     def ground(self, name: str = "ground") -> Body:
@@ -142,7 +141,7 @@ class Assembly:
             terms[g] = s
         return End(terms)
 
-    def add_spring(self, k, end_i: End, end_j: End, stacked: bool = False) -> None:
+    def add_spring(self, k, end_i: End, end_j: End | None = None, stacked: bool = False) -> None:
         """Add a generalized spring (..., 12, 12) between two end plates (3.11).
 
         With stacked=True the last batch axis of `k` (and of the ends' matrices) is a
@@ -150,6 +149,10 @@ class Assembly:
         A 6×6 `k` is a spring with one end grounded; only `end_i` is then used.
         """
         k = np.asarray(k, dtype=float)
+        if k.shape[-2:] not in ((12, 12), (6, 6)):
+            raise ValueError(f"a generalized spring is 12×12 (or 6×6 grounded), got {k.shape[-2:]}")
+        if k.shape[-1] == 12 and end_j is None:
+            raise ValueError("a 12×12 spring needs two end plates")
         self._springs.append((k, end_i, end_j, stacked))
 
     # -- Hessian and condensation ----------------------------------------------------
@@ -170,6 +173,11 @@ class Assembly:
                 ends = [ends[e]]
             groups = sorted(set().union(*(end.terms for end in ends)))
             runs = _runs([(off[g], self.sizes[g]) for g in groups])
+            if len(ends) == 2 and all(len(e.terms) == 1 for e in ends) and len(groups) == 2:
+                # T is block diagonal (each plate on one body): four 6-column products
+                local = _block_diagonal_congruence(k, ends, groups, stacked)
+                blocks.append((runs, local))
+                continue
             rows = []
             for end in ends:
                 parts = []
@@ -182,11 +190,16 @@ class Assembly:
                 rows.append(np.concatenate([np.broadcast_to(p, shape + p.shape[-2:]) for p in parts], axis=-1))
             shape = np.broadcast_shapes(*(r.shape[:-2] for r in rows))
             t = np.concatenate([np.broadcast_to(r, shape + r.shape[-2:]) for r in rows], axis=-2)
-            local = np.ascontiguousarray(np.swapaxes(t, -1, -2)) @ (k @ t)
+            if t.ndim == 2:  # the same T for every item: two large products
+                r, c = t.shape
+                kt = (k.reshape(-1, r) @ t).reshape(k.shape[:-1] + (c,))
+                local = (np.swapaxes(kt, -1, -2).reshape(-1, r) @ t).reshape(kt.shape[:-2] + (c, c))
+            else:
+                local = np.ascontiguousarray(np.swapaxes(t, -1, -2)) @ (k @ t)
             if stacked:
                 local = local.sum(axis=-3)
             blocks.append((runs, local))
-        shape = np.broadcast_shapes(*(b.shape[:-2] for _, b in blocks), *(p.shape[:-1] for p in self._pads.values()))
+        shape = np.broadcast_shapes(*(b.shape[:-2] for _, b in blocks), *(m.shape[:-1] for m in self._locks.values()))
         whole = [i for i, (runs, _) in enumerate(blocks) if len(runs) == 1 and runs[0][0] == slice(0, n)]
         if whole:  # a spring that covers every coordinate in order: start from it, no scatter
             h = np.array(np.broadcast_to(blocks[whole[0]][1], shape + (n, n)))
@@ -197,14 +210,41 @@ class Assembly:
             for g1, l1 in runs:
                 for g2, l2 in runs:
                     h[..., g1, g2] += local[..., l1, l2]
-        for g, pad in self._pads.items():
-            i = np.arange(off[g], off[g] + self.sizes[g])
-            h[..., i, i] += pad
+        for g, passive in self._locks.items():  # locked freedoms: decoupled, unit diagonal
+            i = slice(off[g], off[g] + self.sizes[g])
+            keep = passive.astype(float)
+            h[..., i, :] *= keep[..., :, None]
+            h[..., :, i] *= keep[..., None, :]
+            d = np.arange(off[g], off[g] + self.sizes[g])
+            h[..., d, d] += 1.0 - keep
         return h
 
     def condensed(self, *keep: str | Body) -> np.ndarray:
         """The stiffness in the `keep` coordinates, every other one condensed (3.26)."""
         return condense(self.hessian(), self.indices(*keep))
+
+
+def _block_diagonal_congruence(k, ends, groups, stacked: bool) -> np.ndarray:
+    """``Tᵀ K T`` for T = diag(M_i, M_j) (each end on its own group), ordered as `groups`;
+    with `stacked`, summed over the springs' axis block by block."""
+    order = [0, 1] if next(iter(ends[0].terms)) == groups[0] else [1, 0]
+    m = [next(iter(ends[e].terms.values())) for e in order]
+    kb = [[np.ascontiguousarray(k[..., 6 * a : 6 * a + 6, 6 * b : 6 * b + 6]) for b in order] for a in order]
+    sizes = [6 if mm is None else mm.shape[-1] for mm in m]
+    prods = [[None, None], [None, None]]
+    for a in range(2):
+        for b in range(a, 2):
+            x = kb[a][b] if m[b] is None else kb[a][b] @ m[b]
+            x = x if m[a] is None else np.swapaxes(m[a], -1, -2) @ x
+            prods[a][b] = x.sum(axis=-3) if stacked else x
+    shape = np.broadcast_shapes(prods[0][0].shape[:-2], prods[0][1].shape[:-2], prods[1][1].shape[:-2])
+    out = np.empty(shape + (sizes[0] + sizes[1],) * 2)
+    s0 = sizes[0]
+    out[..., :s0, :s0] = prods[0][0]
+    out[..., :s0, s0:] = prods[0][1]
+    out[..., s0:, :s0] = np.swapaxes(prods[0][1], -1, -2)
+    out[..., s0:, s0:] = prods[1][1]
+    return out
 
 
 def _runs(spans: list[tuple[int, int]]) -> list[tuple[slice, slice]]:

@@ -13,12 +13,12 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from .design import SMGDesign
+from .design import SMGDesign, thesis_link_lengths
 from .kinematics import GeometryArrays, inverse_kinematics
-from .pi_joint import PiJointMembers, articulated_members, member_stiffness_local
+from .pi_joint import FLATTENED_TOL, PiJointMembers, articulated_members, member_stiffness_local
 from .sections import SectionProperties, rect_tube_section, round_section
 
-__all__ = ["DesignBatch", "section_properties", "joint_members"]
+__all__ = ["DesignBatch", "JointConstruction", "section_properties", "joint_members"]
 
 LIMBS = ("I", "II")
 JOINTS = ("proximal", "distal")
@@ -34,31 +34,60 @@ def section_properties(section, materials) -> SectionProperties:
     raise ValueError(f"unknown section kind {section.kind!r}")  # unreachable after validation
 
 
+@dataclass(frozen=True)
+class JointConstruction:
+    """One Π-joint kind's construction for every design, members padded to M slots.
+
+    props: (nd, M, 5) EA (N), GJ (N·m²), EI_n, EI_p (N·m²), mass per length (kg/m);
+    line, offset (m), active: (nd, M); spacing s (m): (nd,); passive: (nd, 2) hinges on
+    body 1 / body 2 passive; alpha_given: (nd,) short-side angle α (rad), NaN = default.
+    """
+
+    props: np.ndarray
+    line: np.ndarray
+    offset: np.ndarray
+    active: np.ndarray
+    spacing: np.ndarray
+    passive: np.ndarray
+    alpha_given: np.ndarray
+
+    def take(self, idx) -> JointConstruction:
+        return JointConstruction(*(np.asarray(getattr(self, f))[idx] for f in self.__dataclass_fields__))
+
+    def members(self, length) -> PiJointMembers:
+        """The members' 12×12s in the joint frame for member length L (nd,)."""
+        length = np.asarray(length, dtype=float)
+        safe = np.where(self.active[..., None], self.props, 1.0)  # padding: finite, then zeroed
+        k_local = member_stiffness_local(length[:, None], *np.moveaxis(safe[..., :4], -1, 0))
+        k_local = k_local * self.active[..., None, None]
+        return PiJointMembers(k_local, self.line, self.offset, self.active, self.spacing, length, self.passive)
+
+    @classmethod
+    def from_designs(cls, designs: list[SMGDesign], joint: str) -> JointConstruction:
+        specs = [getattr(d, joint) for d in designs]
+        m_max = max(len(s.members) for s in specs)
+        nd = len(designs)
+        props = np.zeros((nd, m_max, 5))
+        line = np.zeros((nd, m_max))
+        offset = np.zeros((nd, m_max))
+        active = np.zeros((nd, m_max), dtype=bool)
+        for i, (d, s) in enumerate(zip(designs, specs)):
+            for m, mem in enumerate(s.members):
+                sp = section_properties(mem.section, d.materials)
+                props[i, m] = (sp.ea, sp.gj, sp.ei_n, sp.ei_p, sp.mass_per_length)
+                line[i, m] = mem.line
+                offset[i, m] = mem.offset
+                active[i, m] = True
+        alpha = np.array([np.nan if s.short_side_angle_deg is None else np.radians(s.short_side_angle_deg) for s in specs])
+        passive = np.array([s.passive_hinges for s in specs], dtype=bool).reshape(nd, 2)
+        return cls(props, line, offset, active, np.array([s.spacing for s in specs]), passive, alpha)
+
+
 def joint_members(designs: list[SMGDesign], joint: str) -> tuple[PiJointMembers, np.ndarray]:
     """One Π-joint kind of every design as padded arrays; also mass per length (nd, M)."""
-    specs = [getattr(d, joint) for d in designs]
+    c = JointConstruction.from_designs(designs, joint)
     lengths = np.array([d.geometry.l2 if joint == "proximal" else d.geometry.l3 for d in designs])
-    m_max = max(len(s.members) for s in specs)
-    nd = len(designs)
-    line = np.zeros((nd, m_max))
-    offset = np.zeros((nd, m_max))
-    active = np.zeros((nd, m_max), dtype=bool)
-    props = np.zeros((5, nd, m_max))
-    for i, (d, s) in enumerate(zip(designs, specs)):
-        for m, mem in enumerate(s.members):
-            sp = section_properties(mem.section, d.materials)
-            props[:, i, m] = (sp.ea, sp.gj, sp.ei_n, sp.ei_p, sp.mass_per_length)
-            line[i, m] = mem.line
-            offset[i, m] = mem.offset
-            active[i, m] = True
-    # padding members get unit properties (finite matrices) and are then zeroed
-    safe = np.where(active, props, 1.0)
-    k_local = member_stiffness_local(lengths[:, None], *safe[:4]) * active[..., None, None]
-    passive = np.array([s.passive_hinges for s in specs], dtype=bool).reshape(nd, 2)
-    members = PiJointMembers(
-        k_local, line, offset, active, np.array([s.spacing for s in specs]), lengths, passive
-    )
-    return members, props[4] * active
+    return c.members(lengths), c.props[..., 4] * c.active
 
 
 @dataclass(frozen=True)
@@ -66,19 +95,19 @@ class DesignBatch:
     """Designs as arrays; leading axis = design.
 
     geometry: §4 lengths (nd,); rotation_ratio (nd,); reference_pose (nd, 4);
-    members and k_art: (proximal, distal) PiJointMembers and articulated member
-    12×12s (nd, M, 12, 12); mass_per_length: (proximal, distal) (nd, M) kg/m;
-    alpha: short-side angles (nd, 2 limbs, 2 joints) rad; theta_ref: joint angles at
-    the reference pose (nd, 2, 4); valid (nd,) and reason (nd,) ('' when valid).
+    constructions, members and k_art: (proximal, distal) JointConstruction,
+    PiJointMembers and articulated member 12×12s (nd, M, 12, 12); alpha: short-side
+    angles (nd, 2 limbs, 2 joints) rad; theta_ref: joint angles at the reference pose
+    (nd, 2, 4); valid (nd,) and reason (nd,) ('' when valid).
     """
 
     names: list[str]
     geometry: GeometryArrays
     rotation_ratio: np.ndarray
     reference_pose: np.ndarray
+    constructions: tuple[JointConstruction, JointConstruction]
     members: tuple[PiJointMembers, PiJointMembers]
     k_art: tuple[np.ndarray, np.ndarray]
-    mass_per_length: tuple[np.ndarray, np.ndarray]
     alpha: np.ndarray
     theta_ref: np.ndarray
     valid: np.ndarray
@@ -86,6 +115,11 @@ class DesignBatch:
 
     def __len__(self) -> int:
         return len(self.names)
+
+    @property
+    def mass_per_length(self) -> tuple[np.ndarray, np.ndarray]:
+        """(proximal, distal) member mass per length (nd, M) kg/m, 0 for padding."""
+        return tuple(c.props[..., 4] * c.active for c in self.constructions)
 
     @classmethod
     def from_designs(cls, designs) -> DesignBatch:
@@ -98,32 +132,68 @@ class DesignBatch:
         g = GeometryArrays.from_mapping(
             {f.name: np.array([getattr(d.geometry, f.name) for d in designs]) for f in fields(GeometryArrays)}
         )
-        ref = np.array([d.reference_pose.as_tuple() for d in designs])
-        members, mpl = zip(*(joint_members(designs, j) for j in JOINTS))
+        return cls._build(
+            [d.name for d in designs], g, np.array([d.geometry.rotation_ratio for d in designs]),
+            np.array([d.reference_pose.as_tuple() for d in designs]),
+            tuple(JointConstruction.from_designs(designs, j) for j in JOINTS),
+            np.full(len(designs), "", dtype=object),
+        )
+
+    @classmethod
+    def from_thesis_vectors(cls, x, base: SMGDesign, names=None) -> DesignBatch:
+        """Designs from the thesis's vectors ``x = [l0, θ2, θ3, w_II, a_II]`` (n, 5) (m, rad).
+
+        Vectorized: everything but those five comes from `base`; ``a_I = w_II + a_II`` (5.6),
+        l2, l3 from (5.8–5.9) at the reference pose ``(l0/2, 0, Z_P, 0)``.  Vectors giving
+        l2 or l3 ≤ 0 are kept, invalid, with the reason.
+        """
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        if x.shape[-1] != 5:
+            raise ValueError(f"thesis design vectors: expected shape (n, 5), got {x.shape}")
+        n = x.shape[0]
+        l0, t2, t3, w_ii, a_ii = x.T
+        bg = base.geometry
+        z_p = base.reference_pose.z
+        l2, l3 = thesis_link_lengths(l0, t2, t3, w_ii, a_ii, bg.l1, bg.a1, bg.h, z_p)
+        reason = np.full(n, "", dtype=object)
+        for name, val in (("l2", l2), ("l3", l3)):
+            bad = ~(np.isfinite(val) & (val > 0)) & (reason == "")
+            reason[bad] = [f"geometry.{name}: the design vector gives {name} = {v:.6g} m, must be > 0" for v in val[bad]]
+        bad = ~(np.all(np.isfinite(x), axis=1) & (l0 > 0) & (w_ii >= 0) & (a_ii >= 0)) & (reason == "")
+        reason[bad] = "design vector: l0 must be > 0, w_II and a_II >= 0"
+        ok = reason == ""
+        full = lambda v: np.full(n, float(v))  # noqa: E731
+        g = GeometryArrays(
+            l0=np.where(ok, l0, bg.l0), l1=full(bg.l1), a1=full(bg.a1),
+            l2=np.where(ok, l2, bg.l2), l3=np.where(ok, l3, bg.l3),
+            w_II=np.where(ok, w_ii, bg.w_II), a_II=np.where(ok, a_ii, bg.a_II),
+            a_I=np.where(ok, w_ii + a_ii, bg.a_I), h=full(bg.h),
+        )
+        ref = np.column_stack([g.l0 / 2, np.zeros(n), np.full(n, z_p), np.zeros(n)])
+        one = cls.from_designs(base)
+        cons = tuple(c.take(np.zeros(n, dtype=int)) for c in one.constructions)
+        names = names or [f"{base.name}#{i}" for i in range(n)]
+        return cls._build(list(names), g, full(bg.rotation_ratio), ref, cons, reason)
+
+    @classmethod
+    def _build(cls, names, g, rotation_ratio, ref, constructions, reason) -> DesignBatch:
+        """Members, hinge condensation, reference-pose kinematics and α for every design."""
+        members = tuple(c.members(length) for c, length in zip(constructions, (g.l2, g.l3)))
         k_art = tuple(articulated_members(m) for m in members)
         theta_ref, reach = inverse_kinematics(g, ref)
-        reason = np.full(len(designs), "", dtype=object)
+        reason = np.array(reason, dtype=object)
         for j, limb in enumerate(LIMBS):
-            reason = np.where(~reach[:, j] & (reason == ""), f"reference pose unreachable by limb {limb}", reason)
-        given = np.array(
-            [[np.nan if getattr(d, j).short_side_angle_deg is None else np.radians(getattr(d, j).short_side_angle_deg)
-              for j in JOINTS] for d in designs]
-        )  # (nd, 2 joints)
+            reason[~reach[:, j] & (reason == "")] = f"reference pose unreachable by limb {limb}"
+        given = np.stack([c.alpha_given for c in constructions], axis=-1)  # (nd, 2 joints)
         default = theta_ref[..., 1:3] - np.pi / 2  # rectangle at the reference pose, per limb
         alpha = np.where(np.isnan(given)[:, None, :], default, given[:, None, :])
-        rel = theta_ref[..., 1:3] - alpha
-        flat = np.abs(np.sin(rel)) < 1e-3
+        with np.errstate(invalid="ignore"):
+            flat = np.abs(np.sin(theta_ref[..., 1:3] - alpha)) < FLATTENED_TOL
         for j, limb in enumerate(LIMBS):
             for k, joint in enumerate(JOINTS):
-                reason = np.where(
-                    flat[:, j, k] & (reason == ""), f"{joint} Π-joint of limb {limb} flattened at the reference pose",
-                    reason,
-                )
-        valid = reason == ""
-        return cls(
-            [d.name for d in designs], g, np.array([d.geometry.rotation_ratio for d in designs]), ref,
-            tuple(members), k_art, tuple(mpl), alpha, theta_ref, valid, reason,
-        )
+                reason[flat[:, j, k] & (reason == "")] = f"{joint} Π-joint of limb {limb} flattened at the reference pose"
+        return cls(names, g, np.asarray(rotation_ratio, dtype=float), np.asarray(ref, dtype=float), constructions,
+                   members, k_art, alpha, theta_ref, reason == "", reason)
 
     def take(self, idx) -> DesignBatch:
         """The designs at integer indices `idx` (1-D)."""
@@ -133,9 +203,9 @@ class DesignBatch:
             self.geometry.map(lambda a: np.asarray(a)[idx]),
             self.rotation_ratio[idx],
             self.reference_pose[idx],
+            tuple(c.take(idx) for c in self.constructions),
             tuple(m.take(idx) for m in self.members),
             tuple(k[idx] for k in self.k_art),
-            tuple(m[idx] for m in self.mass_per_length),
             self.alpha[idx],
             self.theta_ref[idx],
             self.valid[idx],

@@ -132,18 +132,20 @@ def _c2_local(members: PiJointMembers) -> np.ndarray:
     return np.stack([length, np.zeros_like(length), np.zeros_like(length)], axis=-1)
 
 
-def pi_joint_local(k_art, members: PiJointMembers, q_local) -> np.ndarray:
+def pi_joint_local(k_art, members: PiJointMembers, q_local, body1_grounded: bool = False) -> np.ndarray:
     """The Π-joint 12×12 in its frame, referred to c1 (body 1) and c2 (body 2), (3.29).
 
     k_art: (..., M, 12, 12) from :func:`articulated_members`; q_local: (..., 3) the
-    short-side direction in the joint frame, (q·d, q·p, 0).  Returns (..., 12, 12).
+    short-side direction in the joint frame, (q·d, q·p, 0).  Returns (..., 12, 12), or
+    with body1_grounded=True only body 2's (..., 6, 6): the joint as a grounded spring
+    (body 1 held, e.g. a drive unit whose motor is locked).
     """
     r = _hinge_offsets(members, q_local)
     c2 = _c2_local(members)
     shape = np.broadcast_shapes(r.shape[:-2], c2.shape[:-1])
     c2 = np.broadcast_to(c2, shape + (3,))
     asm = Assembly()
-    body1 = asm.free_body("body1", np.zeros(3))
+    body1 = asm.ground() if body1_grounded else asm.free_body("body1", np.zeros(3))
     body2 = asm.free_body("body2", c2[..., None, :])
     asm.add_spring(
         k_art, asm.attach(body1, r), asm.attach(body2, c2[..., None, :] + r), stacked=True
@@ -151,25 +153,26 @@ def pi_joint_local(k_art, members: PiJointMembers, q_local) -> np.ndarray:
     return asm.hessian()
 
 
-def pi_joint_fourier(k_art, members: PiJointMembers) -> np.ndarray:
+def pi_joint_fourier(k_art, members: PiJointMembers, body1_grounded: bool = False) -> np.ndarray:
     """Coefficients of the Π-joint 12×12 as a function of the short side's angle.
 
     With ``q_local = (cos ψ, sin ψ, 0)`` (ψ = θ − α, the angle from d to q), every entry
     of :func:`pi_joint_local` is a trigonometric polynomial of degree 2 in ψ: the transfer
     W is linear in the hinge offset ``ℓ (s/2) q + b n``, so Wᵀ K W is quadratic in
     (cos ψ, sin ψ).  Five engine evaluations determine it exactly (`model.trig_interp`).
-    Returns (..., 5, 12, 12); see :func:`pi_joint_from_fourier`.
+    Returns (..., 5, 12, 12) (or (..., 5, 6, 6) with body1_grounded, as in
+    :func:`pi_joint_local`); see :func:`pi_joint_from_fourier`.
     """
     psi = trig_interp.sample_angles(2)
     q = np.stack([np.cos(psi), np.sin(psi), np.zeros_like(psi)], axis=-1)
     k_art = np.asarray(k_art)
-    samples = pi_joint_local(k_art[..., None, :, :, :], members.with_axes(1), q)  # (..., 5, 12, 12)
+    samples = pi_joint_local(k_art[..., None, :, :, :], members.with_axes(1), q, body1_grounded)  # (..., 5, n, n)
     return trig_interp.fit(samples, 2)
 
 
 def pi_joint_from_fourier(coef, angle) -> np.ndarray:
-    """The Π-joint 12×12 in its frame at short-side angle ψ (...,) from its coefficients
-    (..., 5, 12, 12) of :func:`pi_joint_fourier`: (..., 12, 12)."""
+    """The Π-joint matrix in its frame at short-side angle ψ (...,) from its coefficients
+    (..., 5, n, n) of :func:`pi_joint_fourier`: (..., n, n)."""
     return trig_interp.evaluate(coef, angle, 2)
 
 

@@ -56,16 +56,18 @@ LIMB_DEGREE = 4
 
 
 def limb_fourier_coefficients(alpha, k_art, members):
-    """Per design and limb, each Π-joint's limb-frame 12×12 as a polynomial in θ.
+    """Per design and limb, each Π-joint's limb-frame matrix as a polynomial in θ.
 
-    alpha (nd, 2 limbs, 2 joints); returns (proximal, distal), each (nd, 2, 9, 12, 12):
+    alpha (nd, 2 limbs, 2 joints); returns (proximal (nd, 2, 9, 6, 6), distal
+    (nd, 2, 9, 12, 12)) (the proximal joint as a grounded spring, see
+    :func:`limb_pi_joint_stiffness`):
     coefficients for `model.trig_interp` of degree LIMB_DEGREE, from 9 exact samples
     (themselves from the five engine evaluations of :func:`pi_joint_fourier`).
     """
     theta = trig_interp.sample_angles(LIMB_DEGREE)  # (9,)
     out = []
     for k in range(2):
-        coef5 = pi_joint_fourier(k_art[k], members[k])  # (nd, 5, 12, 12)
+        coef5 = pi_joint_fourier(k_art[k], members[k], body1_grounded=(k == 0))  # (nd, 5, n, n)
         psi = theta - np.asarray(alpha)[..., k, None]  # (nd, 2, 9)
         k_loc = pi_joint_from_fourier(coef5[:, None, None], psi)
         out.append(trig_interp.fit(_joint_to_limb(k_loc, theta), LIMB_DEGREE))
@@ -79,8 +81,10 @@ def limb_pi_joint_stiffness(theta, alpha, k_art, members, limb_fourier=None):
     distal), design axis first, the other axes of (...) broadcast after it.
     limb_fourier: optional coefficients of :func:`limb_fourier_coefficients`, used
     instead of assembling the members at every posture (exact; cheaper for many poses).
-    Returns [K_prox, K_dist], each (..., 2, 12, 12), referred to (O_J1, O_J2) and
-    (O_J2, O_J3), and flattened (..., 2, 2) bool.
+    Returns [K_prox (..., 2, 6, 6), K_dist (..., 2, 12, 12)] and flattened (..., 2, 2)
+    bool.  The distal joint is referred to (O_J2, O_J3); the proximal joint is the
+    grounded spring on the elbow bracket at O_J2: with the motors locked its drive unit
+    is held, and only the EB block of its 12×12 stores energy.
     """
     theta = np.asarray(theta)
     out = []
@@ -95,12 +99,12 @@ def limb_pi_joint_stiffness(theta, alpha, k_art, members, limb_fourier=None):
             poses = link.shape[1:-1]
             angles = np.moveaxis(link.reshape(link.shape[:1] + (-1, 2)), -1, 1)  # (nd, 2, n_poses)
             kk = trig_interp.evaluate_many(coef, angles, LIMB_DEGREE)  # (nd, 2, n_poses, 12, 12)
-            out.append(np.moveaxis(kk, 1, 2).reshape(link.shape[:1] + poses + (2, 12, 12)))
+            out.append(np.moveaxis(kk, 1, 2).reshape(link.shape[:1] + poses + (2,) + kk.shape[-2:]))
         else:
             q_local = np.stack([np.cos(rel), np.sin(rel), np.zeros_like(rel)], axis=-1)
             kart = np.asarray(k_art[k])
             kart = kart.reshape(kart.shape[:1] + (1,) * (extra + 1) + kart.shape[1:])
-            k_loc = pi_joint_local(kart, members[k].with_axes(extra + 1), q_local)
+            k_loc = pi_joint_local(kart, members[k].with_axes(extra + 1), q_local, body1_grounded=(k == 0))
             out.append(_joint_to_limb(k_loc, link))
     return out, np.stack(flat, axis=-1)
 
@@ -121,8 +125,9 @@ def pi_joints_in_f0(theta, springs):
 def robot_assembly(pts: LimbPoints, pose, k_prox, k_dist, ref_point=None) -> Assembly:
     """The engine assembly of the whole robot (coordinates EB_I, EB_II, MP, γ_I, γ_II).
 
-    pts: (..., 2, 3) limb points in F0; pose (..., 4); k_prox, k_dist (..., 2, 12, 12)
-    in F0; ref_point (..., 3): the MP's reference point (default P).
+    pts: (..., 2, 3) limb points in F0; pose (..., 4); k_prox: (..., 2, 6, 6) grounded
+    springs on the EBs at O_J2 (or the full (..., 2, 12, 12) referred to O_J1, O_J2);
+    k_dist (..., 2, 12, 12); all in F0; ref_point (..., 3): the MP's reference point.
     """
     p = np.asarray(pose, dtype=float)[..., :3] if ref_point is None else np.asarray(ref_point, dtype=float)
     asm = Assembly()
@@ -133,7 +138,10 @@ def robot_assembly(pts: LimbPoints, pose, k_prox, k_dist, ref_point=None) -> Ass
         o1, o2, o3, a = (x[..., j, :] for x in (pts.o1, pts.o2, pts.o3, pts.a))
         eb = asm.free_body(f"EB_{name}", o2)
         wb = asm.jointed_body(f"WB_{name}", mp, o3, transfer(a, o3) @ revolute)
-        asm.add_spring(k_prox[..., j, :, :], asm.attach(ground, o1), asm.attach(eb))
+        if k_prox.shape[-1] == 6:
+            asm.add_spring(k_prox[..., j, :, :], asm.attach(eb), None)
+        else:
+            asm.add_spring(k_prox[..., j, :, :], asm.attach(ground, o1), asm.attach(eb))
         asm.add_spring(k_dist[..., j, :, :], asm.attach(eb), asm.attach(wb))
     return asm
 
@@ -153,7 +161,10 @@ def limb_assembly(pts: LimbPoints, mp_point, k_prox, k_dist, limb: int) -> Assem
     eb = asm.free_body(f"EB_{name}", o2)
     mp = asm.free_body("MP", mp_point)
     wb = asm.jointed_body(f"WB_{name}", mp, o3, transfer(a, o3) @ joint_screws("R", E_Z))
-    asm.add_spring(k_prox[..., limb, :, :], asm.attach(ground, o1), asm.attach(eb))
+    if k_prox.shape[-1] == 6:  # the grounded proximal spring on the EB (drive unit held)
+        asm.add_spring(k_prox[..., limb, :, :], asm.attach(eb), None)
+    else:
+        asm.add_spring(k_prox[..., limb, :, :], asm.attach(ground, o1), asm.attach(eb))
     asm.add_spring(k_dist[..., limb, :, :], asm.attach(eb), asm.attach(wb))
     return asm
 

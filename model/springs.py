@@ -15,6 +15,7 @@ __all__ = ["beam_stiffness_local", "beam_stiffness", "member_frame", "check_spri
 
 # Permutation from the FE ordering [ux, uy, uz, θx, θy, θz] per node to ours [θ; δ].
 _PERM = np.array([3, 4, 5, 0, 1, 2, 9, 10, 11, 6, 7, 8])
+_INV = np.argsort(_PERM)
 
 
 def beam_stiffness_local(length, ea, gj, ei_y, ei_z) -> np.ndarray:
@@ -44,10 +45,10 @@ def beam_stiffness_local(length, ea, gj, ei_y, ei_z) -> np.ndarray:
         (4, 4): y4, (4, 8): y6, (4, 10): y2,
         (8, 8): y12, (8, 10): y6, (10, 10): y4,
     }
-    for (a, b), v in entries.items():
-        k[..., a, b] = v
-        k[..., b, a] = v
-    return k[..., _PERM[:, None], _PERM[None, :]]
+    for (a, b), v in entries.items():  # written straight into our [θ; δ] order
+        k[..., _INV[a], _INV[b]] = v
+        k[..., _INV[b], _INV[a]] = v
+    return k
 
 
 def member_frame(x_axis, z_axis) -> np.ndarray:

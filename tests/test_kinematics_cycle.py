@@ -149,3 +149,20 @@ def _signed(d, phi):
     # cross product a × b (2-D) vanishes when a ∥ b
     b = np.array([-np.sin(phi), np.cos(phi)])
     return (a[0] * b[1] - a[1] * b[0]) / np.linalg.norm(a)
+
+
+def test_vectorized_thesis_batch_equals_one_design_at_a_time():
+    base = preset()
+    x = np.array(
+        [[0.62, np.radians(100), np.radians(40), 0.05, 0.03],
+         [0.6, np.radians(90), np.radians(89), 0.01, 0.01],  # l2 < 0
+         [0.55, np.radians(110), np.radians(60), 0.02, 0.04]]
+    )
+    batch = DesignBatch.from_thesis_vectors(x, base)
+    assert batch.valid.tolist() == [True, False, True]
+    assert batch.reason[1].startswith("geometry.l2")
+    r = evaluate_stiffness(batch)
+    assert r.ok[:, 0].tolist() == [True, False, True] and r.reason[1, 0].startswith("geometry.l2")
+    for i in (0, 2):
+        one = evaluate_stiffness(design_from_thesis_vector(x[i], base))
+        assert np.allclose(r.K[i, 0], one.K[0, 0], rtol=1e-12, atol=1e-9 * np.abs(one.K).max())
