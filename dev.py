@@ -44,7 +44,18 @@ def test(args: list[str]) -> int:
         print("ruff check failed", flush=True)
         return rc
     env = dict(os.environ)
-    return subprocess.call([str(bindir / "python"), "-m", "pytest", *args], cwd=ROOT, env=env)
+    # OpenSees (a test dependency) prints "Process 0 Terminating" when the process exits,
+    # after pytest's summary; drop it so that the summary stays the run's closing line.
+    proc = subprocess.Popen(
+        [str(bindir / "python"), "-m", "pytest", *args], cwd=ROOT, env=env,
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
+    )
+    assert proc.stdout is not None
+    for line in proc.stdout:
+        if line.strip() != "Process 0 Terminating":
+            sys.stdout.write(line)
+            sys.stdout.flush()
+    return proc.wait()
 
 
 def main() -> int:

@@ -104,8 +104,8 @@ def main() -> int:
         x = random_vectors(n, rng)
         batch = DesignBatch.from_thesis_vectors(x, base)
         row(n, "n designs × 1 pose", timed(lambda b=batch: evaluate_stiffness(b), min_time))
-        row(n, "n designs × 1 pose, +build", timed(lambda v=x: evaluate_stiffness(DesignBatch.from_thesis_vectors(v, base)),
-                                                   min_time))
+        build_and_run = lambda v=x: evaluate_stiffness(DesignBatch.from_thesis_vectors(v, base))  # noqa: E731
+        row(n, "n designs × 1 pose, +build", timed(build_and_run, min_time))
     for n_designs, n_poses in ((100, 32), (313, 32)):
         batch = DesignBatch.from_thesis_vectors(random_vectors(n_designs, rng), base)
         row(n_designs * n_poses, f"{n_designs} designs × {n_poses} cycle", timed(

@@ -78,7 +78,9 @@ class JointConstruction:
                 line[i, m] = mem.line
                 offset[i, m] = mem.offset
                 active[i, m] = True
-        alpha = np.array([np.nan if s.short_side_angle_deg is None else np.radians(s.short_side_angle_deg) for s in specs])
+        alpha = np.array(
+            [np.nan if s.short_side_angle_deg is None else np.radians(s.short_side_angle_deg) for s in specs]
+        )
         passive = np.array([s.passive_hinges for s in specs], dtype=bool).reshape(nd, 2)
         return cls(props, line, offset, active, np.array([s.spacing for s in specs]), passive, alpha)
 
@@ -158,7 +160,9 @@ class DesignBatch:
         reason = np.full(n, "", dtype=object)
         for name, val in (("l2", l2), ("l3", l3)):
             bad = ~(np.isfinite(val) & (val > 0)) & (reason == "")
-            reason[bad] = [f"geometry.{name}: the design vector gives {name} = {v:.6g} m, must be > 0" for v in val[bad]]
+            reason[bad] = [
+                f"geometry.{name}: the design vector gives {name} = {v:.6g} m, must be > 0" for v in val[bad]
+            ]
         bad = ~(np.all(np.isfinite(x), axis=1) & (l0 > 0) & (w_ii >= 0) & (a_ii >= 0)) & (reason == "")
         reason[bad] = "design vector: l0 must be > 0, w_II and a_II >= 0"
         ok = reason == ""
@@ -191,7 +195,8 @@ class DesignBatch:
             flat = np.abs(np.sin(theta_ref[..., 1:3] - alpha)) < FLATTENED_TOL
         for j, limb in enumerate(LIMBS):
             for k, joint in enumerate(JOINTS):
-                reason[flat[:, j, k] & (reason == "")] = f"{joint} Π-joint of limb {limb} flattened at the reference pose"
+                msg = f"{joint} Π-joint of limb {limb} flattened at the reference pose"
+                reason[flat[:, j, k] & (reason == "")] = msg
         return cls(names, g, np.asarray(rotation_ratio, dtype=float), np.asarray(ref, dtype=float), constructions,
                    members, k_art, alpha, theta_ref, reason == "", reason)
 

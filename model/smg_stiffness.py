@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import trig_interp
 from .assembly import Assembly
 from .kinematics import E_Z, GeometryArrays, LimbPoints, base_points, limb_points
-from . import trig_interp
 from .pi_joint import FLATTENED_TOL, joint_frame, pi_joint_fourier, pi_joint_from_fourier, pi_joint_local
 from .screws import joint_screws, rotate_stiffness, transfer
 

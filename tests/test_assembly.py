@@ -10,7 +10,11 @@ from model.springs import beam_stiffness, beam_stiffness_local
 L, EA, GJ, EIY, EIZ = 0.5, 2.0e7, 1.5e3, 4.0e3, 9.0e3
 
 
-def cantilever_with_tip_body(kind, passive=True, tip=np.array([0.5, 0.0, 0.0]), ref=np.array([0.6, 0.1, -0.05])):
+TIP = np.array([0.5, 0.0, 0.0])
+REF = np.array([0.6, 0.1, -0.05])
+
+
+def cantilever_with_tip_body(kind, passive=True, tip=TIP, ref=REF):
     """Beam clamped at the origin, its tip plate joined to a rigid body by a joint at the tip."""
     asm = Assembly()
     ground = asm.ground()

@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
-
 from fe_frame import Frame, scaled_error
 from fe_models import add_pi_joint
+
 from model import preset
 from model.batch import joint_members
 from model.pi_joint import (

@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-
 from fe_frame import Frame
+
 from model.screws import (
     JOINT_KINDS,
     cpm,
