@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
-from model import SMGDesign, describe_validation_error, evaluate_stiffness, preset
+from model import SMGDesign, describe_validation_error, evaluate_stiffness, preset, stiffness_improvement_index
 from model.design import PRESETS
 from model.test_cycle import cycle_times
 
@@ -64,7 +64,10 @@ def _num(x) -> float | None:
 
 
 def stiffness_results(design: SMGDesign, poses, cycle: int | None) -> list[dict]:
-    """The JSON-ready result rows of `smg stiffness`."""
+    """The JSON-ready result rows of `smg stiffness`; SII is against the reference design
+    at its reference pose (5.11)."""
+    ref = evaluate_stiffness(preset("reference"))
+    kt0, kr0 = float(ref.kappa_t[0, 0]), float(ref.kappa_r[0, 0])
     if cycle is not None:
         res = evaluate_stiffness(design, cycle=cycle)
         times = cycle_times(cycle)
@@ -83,6 +86,7 @@ def stiffness_results(design: SMGDesign, poses, cycle: int | None) -> list[dict]
             "kappa_r": _num(res.kappa_r[0, i]),
             "lambda_min_K22": _num(res.lambda_min_k22[0, i]),
             "lambda_min_K11": _num(res.lambda_min_k11[0, i]),
+            "sii": _num(stiffness_improvement_index(res.kappa_t[0, i], res.kappa_r[0, i], kt0, kr0)),
             "theta": {
                 limb: [_num(v) for v in res.theta[0, i, j]] for j, limb in enumerate(("I", "II"))
             },

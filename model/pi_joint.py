@@ -30,7 +30,7 @@ import numpy as np
 
 from . import trig_interp
 from .assembly import Assembly
-from .screws import rotate_stiffness
+from .screws import rotate_stiffness, transfer
 from .springs import beam_stiffness_local
 
 __all__ = [
@@ -199,11 +199,12 @@ def joint_frame(d, n) -> np.ndarray:
     return np.stack([d, np.cross(n, d), n], axis=-1)
 
 
-def pi_joint_stiffness(members: PiJointMembers, c1, c2, n, q, k_art=None):
-    """The Π-joint 12×12 in F0, body 1 referred to c1 and body 2 to c2.
+def pi_joint_stiffness(members: PiJointMembers, c1, c2, n, q, k_art=None, ref1=None, ref2=None):
+    """The Π-joint 12×12 in F0, body 1 referred to c1 (or ref1) and body 2 to c2 (or ref2).
 
     members: the construction (its `length` must equal |c2 − c1|); c1, c2, n, q: (..., 3)
-    in F0, n and q unit and normal to each other.  Returns (K (..., 12, 12), flattened
+    in F0, n and q unit and normal to each other; ref1, ref2 (..., 3): other reference
+    points of the two bodies (transfer (3.10)).  Returns (K (..., 12, 12), flattened
     (...,) bool).  Flattened joints (|q·p| < FLATTENED_TOL) get NaN entries: reported,
     not computed through.
     """
@@ -224,4 +225,9 @@ def pi_joint_stiffness(members: PiJointMembers, c1, c2, n, q, k_art=None):
     if k_art is None:
         k_art = articulated_members(members)
     k = rotate_stiffness(rot, pi_joint_local(k_art, members, q_local))
+    if ref1 is not None or ref2 is not None:
+        w = np.zeros(k.shape)
+        w[..., :6, :6] = transfer(ref1 if ref1 is not None else c1, c1)
+        w[..., 6:, 6:] = transfer(ref2 if ref2 is not None else c2, c2)
+        k = np.swapaxes(w, -1, -2) @ k @ w
     return np.where(flattened[..., None, None], np.nan, k), flattened

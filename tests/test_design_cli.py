@@ -80,6 +80,7 @@ def test_cli_json_output(tmp_path, capsys):
     first, second = out["results"]
     assert first["pose"] == {"x": 0.3, "y": 0.0, "z": 0.991, "phi": 0.0}
     assert first["reachable"] is True and np.array(first["K"]).shape == (6, 6)
+    assert np.isclose(first["sii"], 1.0)  # the reference design against itself
     ref = evaluate_stiffness(preset())
     assert np.allclose(first["K"], ref.K[0, 0]) and np.isclose(first["kappa_t"], ref.kappa_t[0, 0])
     assert len(first["theta"]["I"]) == 4 and np.isclose(np.degrees(first["theta"]["II"][1]), 95.41, atol=0.01)

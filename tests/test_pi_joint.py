@@ -175,6 +175,13 @@ def test_reference_points_and_frame_invariance():
     w[6:, 6:] = transfer(b, c2)
     ua = np.linalg.solve(w, u)
     assert np.isclose(ua @ (w.T @ k @ w) @ ua, u @ k @ u)
+    # referred to other points by the API: the same energy for the same motion
+    kab, _ = pi_joint_stiffness(m, c1, c2, n, q, ref1=a, ref2=b)
+    assert np.allclose(kab, w.T @ k @ w, rtol=1e-9, atol=1e-9 * np.abs(k).max())
+    # a rigid motion of both bodies together stores no energy whatever the points
+    u1 = rng.standard_normal(6)
+    rigid = np.concatenate([u1, transfer(a, b) @ u1])
+    assert abs(rigid @ kab @ rigid) < 1e-9 * np.abs(kab).max()
 
 
 def test_flattened_joint_is_reported_not_computed():
