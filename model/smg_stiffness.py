@@ -122,6 +122,19 @@ def pi_joints_in_f0(theta, springs):
     return [rotate_stiffness(rot, k) for k in springs]
 
 
+def _add_limb(asm: Assembly, ground, mp, pts: LimbPoints, k_prox, k_dist, limb: int) -> None:
+    """Limb J's bodies and springs: EB_J free at O_J2, WB_J revolute-jointed to the MP."""
+    name = ("I", "II")[limb]
+    o1, o2, o3, a = (x[..., limb, :] for x in (pts.o1, pts.o2, pts.o3, pts.a))
+    eb = asm.free_body(f"EB_{name}", o2)
+    wb = asm.jointed_body(f"WB_{name}", mp, o3, transfer(a, o3) @ joint_screws("R", E_Z))
+    if k_prox.shape[-1] == 6:  # the grounded proximal spring on the EB (drive unit held)
+        asm.add_spring(k_prox[..., limb, :, :], asm.attach(eb))
+    else:
+        asm.add_spring(k_prox[..., limb, :, :], asm.attach(ground, o1), asm.attach(eb))
+    asm.add_spring(k_dist[..., limb, :, :], asm.attach(eb), asm.attach(wb))
+
+
 def robot_assembly(pts: LimbPoints, pose, k_prox, k_dist, ref_point=None) -> Assembly:
     """The engine assembly of the whole robot (coordinates EB_I, EB_II, MP, γ_I, γ_II).
 
@@ -133,16 +146,8 @@ def robot_assembly(pts: LimbPoints, pose, k_prox, k_dist, ref_point=None) -> Ass
     asm = Assembly()
     ground = asm.ground()
     mp = asm.free_body("MP", p)
-    revolute = joint_screws("R", E_Z)  # about e_z, referred to a point on its axis
-    for j, name in enumerate(("I", "II")):
-        o1, o2, o3, a = (x[..., j, :] for x in (pts.o1, pts.o2, pts.o3, pts.a))
-        eb = asm.free_body(f"EB_{name}", o2)
-        wb = asm.jointed_body(f"WB_{name}", mp, o3, transfer(a, o3) @ revolute)
-        if k_prox.shape[-1] == 6:
-            asm.add_spring(k_prox[..., j, :, :], asm.attach(eb), None)
-        else:
-            asm.add_spring(k_prox[..., j, :, :], asm.attach(ground, o1), asm.attach(eb))
-        asm.add_spring(k_dist[..., j, :, :], asm.attach(eb), asm.attach(wb))
+    for j in range(2):
+        _add_limb(asm, ground, mp, pts, k_prox, k_dist, j)
     return asm
 
 
@@ -154,18 +159,10 @@ def limb_assembly(pts: LimbPoints, mp_point, k_prox, k_dist, limb: int) -> Assem
     the MP, so condensing each limb to the MP and adding the two 6×6s is the same Schur
     complement as condensing :func:`robot_assembly` at once.
     """
-    name = ("I", "II")[limb]
-    o1, o2, o3, a = (x[..., limb, :] for x in (pts.o1, pts.o2, pts.o3, pts.a))
     asm = Assembly()
     ground = asm.ground()
-    eb = asm.free_body(f"EB_{name}", o2)
     mp = asm.free_body("MP", mp_point)
-    wb = asm.jointed_body(f"WB_{name}", mp, o3, transfer(a, o3) @ joint_screws("R", E_Z))
-    if k_prox.shape[-1] == 6:  # the grounded proximal spring on the EB (drive unit held)
-        asm.add_spring(k_prox[..., limb, :, :], asm.attach(eb), None)
-    else:
-        asm.add_spring(k_prox[..., limb, :, :], asm.attach(ground, o1), asm.attach(eb))
-    asm.add_spring(k_dist[..., limb, :, :], asm.attach(eb), asm.attach(wb))
+    _add_limb(asm, ground, mp, pts, k_prox, k_dist, limb)
     return asm
 
 
