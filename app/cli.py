@@ -1,6 +1,8 @@
 """The `smg` command line (the only I/O around the model).
 
     smg stiffness DESIGN.json --pose x,y,z,phi [--pose ...] [--cycle N] [--json]
+    smg constructions [--design DESIGN.json] [--json]
+    smg laminate 0,90,90,0 [--material ltm25] [--json]
 
 DESIGN is a path to a design in the interchange format (MODEL.md §10) or a preset name
 (``reference``).  Bad input exits with status 2 and one line per problem, naming the field.
@@ -18,7 +20,9 @@ import numpy as np
 from pydantic import ValidationError
 
 from model import SMGDesign, describe_validation_error, evaluate_stiffness, preset, stiffness_improvement_index
+from model.constructions import AXES, comparison_table, construction_materials, construction_warnings
 from model.design import PRESETS
+from model.laminate import PlyArrays, laminate
 from model.test_cycle import cycle_times
 
 
@@ -126,6 +130,70 @@ def _table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def cmd_constructions(args) -> int:
+    rows = comparison_table(load_design(args.design) if args.design else None)
+    out = [{k: r[k] for k in ("name", "joint", "mass_kg", "stiffness_diagonal", "description", "warnings")}
+           for r in rows]
+    if args.json:
+        print(json.dumps({"constructions": out}, indent=1))
+        return 0
+    print("Π-joint constructions: 6×6 diagonal at c2 with body 1 clamped, joint frame at the rectangle")
+    print("(d along the members, q the short side, n the hinge axis; rot in N·m/rad, tr in N/m; mass of one joint)")
+    head = f"{'joint':<9} {'construction':<20} {'mass [kg]':>9} " + " ".join(f"{a:>10}" for a in AXES)
+    print(head)
+    for r in out:
+        diag = " ".join(f"{r['stiffness_diagonal'][a]:10.4g}" for a in AXES)
+        print(f"{r['joint']:<9} {r['name']:<20} {r['mass_kg']:9.4f} {diag}")
+    return 0
+
+
+def _ply_material(name: str):
+    from model.design import PlyMaterial
+
+    lib = construction_materials()
+    if name not in lib or lib[name]["kind"] != "ply":
+        plies = sorted(k for k, v in lib.items() if v["kind"] == "ply")
+        raise CliError(f"--material: unknown ply material {name!r} (known: {', '.join(plies)})")
+    return PlyMaterial.model_validate(lib[name])
+
+
+def cmd_laminate(args) -> int:
+    text = args.layup.strip()
+    if not text:
+        raise CliError("layup: empty (give ply angles in degrees, bottom ply first, e.g. 0,90,90,0)")
+    try:
+        angles = [float(a) for a in text.split(",")]
+    except ValueError:
+        raise CliError(f"layup: expected comma-separated ply angles in degrees, got {args.layup!r}") from None
+    for i, a in enumerate(angles):
+        if not (math.isfinite(a) and -90.0 <= a <= 90.0):
+            raise CliError(f"layup.{i}: ply angle {a:g}° out of range [-90, 90]")
+    mat = _ply_material(args.material)
+    lam = laminate(np.array(angles), PlyArrays.from_material(mat))
+    out = {
+        "layup": angles, "material": args.material,
+        "A": lam.A.tolist(), "B": lam.B.tolist(), "D": lam.D.tolist(),
+        "Ex": float(lam.Ex), "Ey": float(lam.Ey), "Gxy": float(lam.Gxy), "nuxy": float(lam.nuxy),
+        "thickness": float(lam.thickness), "mass_per_area": float(lam.mass_per_area),
+        "symmetric": bool(lam.symmetric), "balanced": bool(lam.balanced),
+    }
+    if args.json:
+        print(json.dumps(out, indent=1))
+        return 0
+    print(f"laminate [{'/'.join(f'{a:g}' for a in angles)}] of {args.material}, bottom ply first; "
+          f"t = {lam.thickness * 1e3:.4g} mm, {lam.mass_per_area:.4g} kg/m²")
+    for name, unit in (("A", "N/m"), ("B", "N"), ("D", "N·m")):
+        print(f"{name} [{unit}] =")
+        print(np.array2string(getattr(lam, name), precision=5, max_line_width=120))
+    print(f"Ex = {lam.Ex / 1e9:.4f} GPa, Ey = {lam.Ey / 1e9:.4f} GPa, Gxy = {lam.Gxy / 1e9:.4f} GPa, "
+          f"nuxy = {lam.nuxy:.4f}")
+    if not lam.symmetric:
+        print("note: unsymmetric (B ≠ 0): bending–extension coupling is not captured by the beam model")
+    if not lam.balanced:
+        print("note: unbalanced (A16, A26 ≠ 0): shear–extension coupling is not captured by the beam model")
+    return 0
+
+
 def cmd_stiffness(args) -> int:
     design = load_design(args.design)
     poses = [parse_pose(p) for p in (args.pose or [])]
@@ -134,9 +202,12 @@ def cmd_stiffness(args) -> int:
     if args.cycle is not None and args.cycle < 2:
         raise CliError(f"--cycle: need at least 2 samples, got {args.cycle}")
     rows = stiffness_results(design, poses, args.cycle)
+    warnings = construction_warnings(design)
     if args.json:
-        print(json.dumps({"design": design.name, "results": rows}, indent=1))
+        print(json.dumps({"design": design.name, "warnings": warnings, "results": rows}, indent=1))
     else:
+        for w in warnings:
+            print(f"warning: {w}")
         print(f"design {design.name}: 6×6 Cartesian stiffness at P (SI units; angles in degrees)")
         print(_table(rows))
         if len(rows) == 1 and rows[0]["K"] is not None:
@@ -159,6 +230,15 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--cycle", type=int, metavar="N", help="N samples of the design's test cycle instead")
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=cmd_stiffness)
+    c = sub.add_parser("constructions", help="the Π-joint construction presets: clamped stiffness and mass")
+    c.add_argument("--design", help="base design (default: the reference design)")
+    c.add_argument("--json", action="store_true", help="print JSON")
+    c.set_defaults(func=cmd_constructions)
+    lam = sub.add_parser("laminate", help="ABD matrices and effective moduli of a layup (CLT)")
+    lam.add_argument("layup", help="ply angles in degrees, bottom ply first, e.g. 0,90,90,0")
+    lam.add_argument("--material", default="ltm25", help="ply material from the library (default ltm25)")
+    lam.add_argument("--json", action="store_true", help="print JSON")
+    lam.set_defaults(func=cmd_laminate)
     return p
 
 

@@ -15,23 +15,58 @@ import numpy as np
 
 from .design import SMGDesign, thesis_link_lengths
 from .kinematics import GeometryArrays, inverse_kinematics
+from .laminate import Laminate, PlyArrays, laminate
 from .pi_joint import FLATTENED_TOL, PiJointMembers, articulated_members, member_stiffness_local
-from .sections import SectionProperties, rect_tube_section, round_section
+from .sections import (
+    SectionProperties,
+    laminate_box_section,
+    laminate_tube_section,
+    rect_tube_section,
+    round_section,
+)
+from .springs import free_free_from_clamped
 
-__all__ = ["DesignBatch", "JointConstruction", "section_properties", "joint_members"]
+__all__ = ["DesignBatch", "JointConstruction", "section_properties", "section_matrix", "section_laminate",
+           "joint_members"]
 
 LIMBS = ("I", "II")
 JOINTS = ("proximal", "distal")
 
 
+def section_laminate(section, materials) -> Laminate:
+    """CLT of a laminate section's wall (`laminate_tube`, `laminate_box`)."""
+    return laminate(np.array(section.layup, dtype=float), PlyArrays.from_material(materials[section.material]))
+
+
 def section_properties(section, materials) -> SectionProperties:
-    """EA, GJ, EI_n, EI_p, mass/length of one validated section (MODEL.md §10)."""
+    """EA, GJ, EI_n, EI_p, mass/length of one validated section (MODEL.md §10).
+
+    A `matrix` section has no beam properties: zeros, and its mass per length.
+    """
+    kind = section.kind
+    if kind == "matrix":
+        z = np.zeros(())
+        return SectionProperties(z, z, z, z, np.asarray(section.mass_per_length))
+    if kind in ("laminate_tube", "laminate_box"):
+        lam = section_laminate(section, materials)
+        if kind == "laminate_tube":
+            return laminate_tube_section(section.diameter, lam.thickness, lam.Ex, lam.Gxy, lam.mass_per_area)
+        return laminate_box_section(section.width_n, section.depth_p, lam.thickness, lam.Ex, lam.Gxy,
+                                    lam.mass_per_area)
     mat = materials[section.material]
-    if section.kind == "round":
+    if kind == "round":
         return round_section(section.diameter, mat.E, mat.G, mat.rho)
-    if section.kind == "rect_tube":
+    if kind == "rect_tube":
         return rect_tube_section(section.width_n, section.depth_p, section.wall, mat.E, mat.G, mat.rho)
-    raise ValueError(f"unknown section kind {section.kind!r}")  # unreachable after validation
+    raise ValueError(f"unknown section kind {kind!r}")  # unreachable after validation
+
+
+def section_matrix(section) -> np.ndarray:
+    """A `matrix` section's member 12×12 in the joint frame (a 6×6 is expanded)."""
+    k = np.array(section.stiffness, dtype=float)
+    if k.shape == (6, 6):
+        k = free_free_from_clamped(k, np.zeros(3), np.array([section.length, 0.0, 0.0]))
+    return k
 
 
 @dataclass(frozen=True)
@@ -40,7 +75,9 @@ class JointConstruction:
 
     props: (nd, M, 5) EA (N), GJ (N·m²), EI_n, EI_p (N·m²), mass per length (kg/m);
     line, offset (m), active: (nd, M); spacing s (m): (nd,); passive: (nd, 2) hinges on
-    body 1 / body 2 passive; alpha_given: (nd,) short-side angle α (rad), NaN = default.
+    body 1 / body 2 passive; alpha_given: (nd,) short-side angle α (rad), NaN = default;
+    matrix: (nd, M) bool, members given as a 12×12 (`matrix` sections) in k_matrix
+    (nd, M, 12, 12), whose length is then fixed.
     """
 
     props: np.ndarray
@@ -50,6 +87,8 @@ class JointConstruction:
     spacing: np.ndarray
     passive: np.ndarray
     alpha_given: np.ndarray
+    matrix: np.ndarray
+    k_matrix: np.ndarray
 
     def take(self, idx) -> JointConstruction:
         return JointConstruction(*(np.asarray(getattr(self, f))[idx] for f in self.__dataclass_fields__))
@@ -59,7 +98,7 @@ class JointConstruction:
         length = np.asarray(length, dtype=float)
         safe = np.where(self.active[..., None], self.props, 1.0)  # padding: finite, then zeroed
         k_local = member_stiffness_local(length[:, None], *np.moveaxis(safe[..., :4], -1, 0))
-        k_local = k_local * self.active[..., None, None]
+        k_local = np.where(self.matrix[..., None, None], self.k_matrix, k_local) * self.active[..., None, None]
         return PiJointMembers(k_local, self.line, self.offset, self.active, self.spacing, length, self.passive)
 
     @classmethod
@@ -71,6 +110,8 @@ class JointConstruction:
         line = np.zeros((nd, m_max))
         offset = np.zeros((nd, m_max))
         active = np.zeros((nd, m_max), dtype=bool)
+        matrix = np.zeros((nd, m_max), dtype=bool)
+        k_matrix = np.zeros((nd, m_max, 12, 12))
         for i, (d, s) in enumerate(zip(designs, specs)):
             for m, mem in enumerate(s.members):
                 sp = section_properties(mem.section, d.materials)
@@ -78,11 +119,15 @@ class JointConstruction:
                 line[i, m] = mem.line
                 offset[i, m] = mem.offset
                 active[i, m] = True
+                if mem.section.kind == "matrix":
+                    matrix[i, m] = True
+                    k_matrix[i, m] = section_matrix(mem.section)
         alpha = np.array(
             [np.nan if s.short_side_angle_deg is None else np.radians(s.short_side_angle_deg) for s in specs]
         )
         passive = np.array([s.passive_hinges for s in specs], dtype=bool).reshape(nd, 2)
-        return cls(props, line, offset, active, np.array([s.spacing for s in specs]), passive, alpha)
+        return cls(props, line, offset, active, np.array([s.spacing for s in specs]), passive, alpha, matrix,
+                   k_matrix)
 
 
 def joint_members(designs: list[SMGDesign], joint: str) -> tuple[PiJointMembers, np.ndarray]:
@@ -149,6 +194,9 @@ class DesignBatch:
         l2, l3 from (5.8–5.9) at the reference pose ``(l0/2, 0, Z_P, 0)``.  Vectors giving
         l2 or l3 ≤ 0 are kept, invalid, with the reason.
         """
+        one = cls.from_designs(base)
+        if any(c.matrix.any() for c in one.constructions):
+            raise ValueError("matrix sections are fixed to their member length: the link lengths cannot vary")
         x = np.atleast_2d(np.asarray(x, dtype=float))
         if x.shape[-1] != 5:
             raise ValueError(f"thesis design vectors: expected shape (n, 5), got {x.shape}")
@@ -174,7 +222,6 @@ class DesignBatch:
             a_I=np.where(ok, w_ii + a_ii, bg.a_I), h=full(bg.h),
         )
         ref = np.column_stack([g.l0 / 2, np.zeros(n), np.full(n, z_p), np.zeros(n)])
-        one = cls.from_designs(base)
         cons = tuple(c.take(np.zeros(n, dtype=int)) for c in one.constructions)
         names = names or [f"{base.name}#{i}" for i in range(n)]
         return cls._build(list(names), g, full(bg.rotation_ratio), ref, cons, reason)

@@ -24,6 +24,9 @@ __all__ = [
     "Member",
     "RoundSection",
     "RectTubeSection",
+    "LaminateTubeSection",
+    "LaminateBoxSection",
+    "MatrixSection",
     "IsotropicMaterial",
     "PlyMaterial",
     "Pose",
@@ -48,6 +51,7 @@ FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 
 class IsotropicMaterial(_Model):
     kind: Literal["isotropic"]
+    description: str | None = None
     E: PositiveFloat
     G: PositiveFloat
     rho: PositiveFloat
@@ -57,6 +61,7 @@ class PlyMaterial(_Model):
     """Orthotropic unidirectional ply (used by laminate sections)."""
 
     kind: Literal["ply"]
+    description: str | None = None
     E1: PositiveFloat
     E2: PositiveFloat
     G12: PositiveFloat
@@ -91,8 +96,77 @@ class RectTubeSection(_Model):
         return self
 
 
-Section = Annotated[Union[RoundSection, RectTubeSection], Field(discriminator="kind")]
-SECTION_MATERIAL_KIND = {"round": "isotropic", "rect_tube": "isotropic"}
+PlyAngle = Annotated[float, Field(ge=-90, le=90, allow_inf_nan=False)]
+Layup = Annotated[list[PlyAngle], Field(min_length=1)]
+
+
+class LaminateTubeSection(_Model):
+    """Thin-walled circular tube: outer `diameter`, `layup` in degrees from the member axis
+    (bottom = inner ply first), plies of the named `ply` material."""
+
+    kind: Literal["laminate_tube"]
+    diameter: PositiveFloat
+    layup: Layup
+    material: str
+
+
+class LaminateBoxSection(_Model):
+    """Thin-walled rectangular box: outer `width_n` (along n) × `depth_p` (along p), every
+    wall of the same `layup` (degrees from the member axis, bottom = inner ply first)."""
+
+    kind: Literal["laminate_box"]
+    width_n: PositiveFloat
+    depth_p: PositiveFloat
+    layup: Layup
+    material: str
+
+
+class MatrixSection(_Model):
+    """A member stiffness computed elsewhere (FEA), for a member of the given `length`.
+
+    `stiffness` is 12×12, or 6×6 for the body-2 end with the body-1 end clamped, in the
+    member frame: x along the member from its body-1 end (d), y = p = n × d, z = n (the
+    hinge axis); SAD ``[θ; δ]`` rotation first, each end referred to its hinge point.
+    """
+
+    kind: Literal["matrix"]
+    stiffness: list[list[FiniteFloat]]
+    length: PositiveFloat
+    mass_per_length: NonNegFloat = 0.0
+
+    @model_validator(mode="after")
+    def _matrix_ok(self):
+        import numpy as np
+
+        from .screws import transfer
+
+        square = all(len(r) == len(self.stiffness) for r in self.stiffness)
+        k = np.array(self.stiffness, dtype=float) if square else None
+        if k is None or k.shape not in ((6, 6), (12, 12)):
+            raise ValueError("stiffness must be a 6×6 or 12×12 matrix")
+        scale = np.abs(k).max() or 1.0
+        if np.abs(k - k.T).max() > 1e-9 * scale:
+            raise ValueError("stiffness must be symmetric")
+        if np.linalg.eigvalsh(k)[0] < -1e-9 * scale:
+            raise ValueError("stiffness must be positive semi-definite")
+        if k.shape == (12, 12):
+            rigid = np.vstack([np.eye(6), transfer(np.zeros(3), np.array([self.length, 0.0, 0.0]))])
+            if np.abs(k @ rigid).max() > 1e-6 * scale * max(1.0, self.length):
+                raise ValueError("a 12×12 stiffness must store no energy in a rigid motion of the member")
+        return self
+
+
+Section = Annotated[
+    Union[RoundSection, RectTubeSection, LaminateTubeSection, LaminateBoxSection, MatrixSection],
+    Field(discriminator="kind"),
+]
+SECTION_MATERIAL_KIND = {
+    "round": "isotropic",
+    "rect_tube": "isotropic",
+    "laminate_tube": "ply",
+    "laminate_box": "ply",
+    "matrix": None,
+}
 
 
 class Member(_Model):
@@ -104,6 +178,7 @@ class Member(_Model):
 class PiJointSpec(_Model):
     """A Π-joint (MODEL.md §3): spacing s along q, hinge locking, α, members."""
 
+    description: str | None = None
     spacing: PositiveFloat
     locked_hinges: Literal["body1", "body2", "none", "all"]
     short_side_angle_deg: FiniteFloat | None = None
@@ -177,19 +252,40 @@ class SMGDesign(_Model):
         return v
 
     @model_validator(mode="after")
-    def _materials_exist(self):
+    def _sections_fit(self):
+        lengths = {"proximal": ("l2", self.geometry.l2), "distal": ("l3", self.geometry.l3)}
         for joint in ("proximal", "distal"):
             for i, m in enumerate(getattr(self, joint).members):
-                name = m.section.material
-                where = f"{joint}.members.{i}.section.material"
+                sec = m.section
+                base = f"{joint}.members.{i}.section"
+                want = SECTION_MATERIAL_KIND[sec.kind]
+                if want is None:  # a matrix section: its length must be the joint's
+                    lname, length = lengths[joint]
+                    if abs(sec.length - length) > 1e-6 * length:
+                        raise ValueError(
+                            f"{base}.length: the matrix is for a {sec.length} m member, "
+                            f"geometry.{lname} is {length} m"
+                        )
+                    continue
+                name = sec.material
                 if name not in self.materials:
-                    raise ValueError(f"{where}: unknown material {name!r} (defined: {sorted(self.materials)})")
-                want = SECTION_MATERIAL_KIND[m.section.kind]
-                if self.materials[name].kind != want:
                     raise ValueError(
-                        f"{where}: section kind {m.section.kind!r} needs an {want!r} material, "
-                        f"{name!r} is {self.materials[name].kind!r}"
+                        f"{base}.material: unknown material {name!r} (defined: {sorted(self.materials)})"
                     )
+                mat = self.materials[name]
+                if mat.kind != want:
+                    raise ValueError(
+                        f"{base}.material: section kind {sec.kind!r} needs an {want!r} material, "
+                        f"{name!r} is {mat.kind!r}"
+                    )
+                if want == "ply":
+                    wall = len(sec.layup) * mat.t
+                    limit = sec.diameter if sec.kind == "laminate_tube" else min(sec.width_n, sec.depth_p)
+                    if 2 * wall >= limit:
+                        raise ValueError(
+                            f"{base}.layup: wall {wall:.6g} m ({len(sec.layup)} plies × {mat.t} m) must be less "
+                            f"than half the section ({limit} m)"
+                        )
         return self
 
     def to_interchange(self) -> dict:
@@ -214,7 +310,7 @@ def describe_validation_error(err: ValidationError) -> str:
     return "\n".join(lines)
 
 
-_UNION_TAGS = {"round", "rect_tube", "isotropic", "ply"}
+_UNION_TAGS = {"round", "rect_tube", "laminate_tube", "laminate_box", "matrix", "isotropic", "ply"}
 
 
 @cache

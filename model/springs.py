@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .screws import rotate_stiffness
+from .screws import rotate_stiffness, transfer
 
-__all__ = ["beam_stiffness_local", "beam_stiffness", "member_frame", "check_spring"]
+__all__ = ["beam_stiffness_local", "beam_stiffness", "member_frame", "check_spring", "free_free_from_clamped"]
 
 # Permutation from the FE ordering [ux, uy, uz, θx, θy, θz] per node to ours [θ; δ].
 _PERM = np.array([3, 4, 5, 0, 1, 2, 9, 10, 11, 6, 7, 8])
@@ -85,3 +85,19 @@ def check_spring(k, size: int = 12, name: str = "spring", rtol: float = 1e-9) ->
     if np.max(np.abs(k - np.swapaxes(k, -1, -2)), initial=0.0) > rtol * max(scale, 1e-300):
         raise ValueError(f"{name}: matrix is not symmetric")
     return 0.5 * (k + np.swapaxes(k, -1, -2))
+
+
+def free_free_from_clamped(k_jj, r_i, r_j) -> np.ndarray:
+    """A member's 12×12 from its 6×6 at end j with end i clamped.
+
+    A linear elastic member stores energy only through its deformation, the SAD of end j
+    relative to where a rigid motion with end i would carry it: ``e = u_j − W u_i`` with
+    W = transfer(r_i, r_j) (3.10), so ``V = ½ eᵀ K_jj e`` and
+    ``K = [[Wᵀ K_jj W, −Wᵀ K_jj], [−K_jj W, K_jj]]``.  k_jj: (..., 6, 6); r_i, r_j: (..., 3).
+    """
+    k = np.asarray(k_jj, dtype=float)
+    w = transfer(r_i, r_j)
+    wt = np.swapaxes(w, -1, -2)
+    top = np.concatenate([wt @ k @ w, -wt @ k], axis=-1)
+    bot = np.concatenate([-k @ w, np.broadcast_to(k, (k @ w).shape)], axis=-1)
+    return np.concatenate([top, bot], axis=-2)

@@ -27,11 +27,12 @@ def section_props(section: dict, materials: dict) -> tuple[float, float, float, 
     return e * a, g * j, e * i_n, e * i_p
 
 
-def add_pi_joint(fr: Frame, joint: dict, materials: dict, c1, c2, n, q, body1, body2) -> None:
+def add_pi_joint(fr: Frame, joint: dict, materials: dict, c1, c2, n, q, body1, body2, props=None) -> None:
     """Members of a Π-joint between two rigid bodies.
 
     body1/body2: a master node tag (rigid body) or None for a clamped body (the member
-    end nodes are then fixed).  Hinges about n, released where passive.
+    end nodes are then fixed).  Hinges about n, released where passive.  props: optional
+    (EA, GJ, EI_n, EI_p) per member, for sections whose properties come from elsewhere.
     """
     c1, c2, n, q = (np.asarray(v, dtype=float) for v in (c1, c2, n, q))
     locked = joint["locked_hinges"]
@@ -39,11 +40,11 @@ def add_pi_joint(fr: Frame, joint: dict, materials: dict, c1, c2, n, q, body1, b
     passive2 = locked in ("body1", "none")
     rel = (1 if passive1 else 0) + (2 if passive2 else 0)
     s = joint["spacing"]
-    for mem in joint["members"]:
+    for k, mem in enumerate(joint["members"]):
         off = mem["line"] * s / 2 * q + mem["offset"] * n
         i = fr.node(c1 + off)
         j = fr.node(c2 + off)
-        ea, gj, ei_n, ei_p = section_props(mem["section"], materials)
+        ea, gj, ei_n, ei_p = props[k] if props is not None else section_props(mem["section"], materials)
         # vecxz = n: local z = n (EI_z = EI_n), local y = n × d (EI_y = EI_p)
         fr.beam(i, j, ea, gj, ei_p, ei_n, n, release_z=rel)
         for tag, body in ((i, body1), (j, body2)):
