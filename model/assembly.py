@@ -64,6 +64,8 @@ class Assembly:
         self.sizes: list[int] = []
         self._locks: dict[int, np.ndarray] = {}
         self._springs: list[tuple[np.ndarray, End, End, bool]] = []
+        self._inertias: list[tuple[np.ndarray, End, None, bool]] = []
+        self.bodies: dict[str, Body] = {}
 
     # -- coordinates -------------------------------------------------------------
     def _group(self, name: str, size: int) -> int:
@@ -110,7 +112,8 @@ class Assembly:
     def free_body(self, name: str, ref) -> Body:
         """A rigid body with its own six SAD coordinates referred to `ref` (..., 3)."""
         g = self._group(name, 6)
-        return Body(name, np.asarray(ref, dtype=float), {g: None})
+        self.bodies[name] = Body(name, np.asarray(ref, dtype=float), {g: None})
+        return self.bodies[name]
 
     def jointed_body(self, name: str, parent: Body, ref, screws, passive=None) -> Body:
         """A rigid body joined to `parent` by a joint (rigid links, e.g. the WB–MP revolute).
@@ -123,7 +126,8 @@ class Assembly:
         terms = dict(parent.map_at(ref))
         g, s = self._joint_group(name + ".joint", screws, passive)
         terms[g] = s
-        return Body(name, ref, terms)
+        self.bodies[name] = Body(name, ref, terms)
+        return self.bodies[name]
 
     # -- springs -----------------------------------------------------------------
     def attach(self, body: Body, point=None, screws=None, passive=None, name: str | None = None) -> End:
@@ -156,12 +160,26 @@ class Assembly:
         self._springs.append((k, end_i, end_j, stacked))
 
     # -- Hessian and condensation ----------------------------------------------------
+    def add_inertia(self, body: Body, m6, point=None) -> None:
+        """Add a rigid body's 6×6 inertia (..., 6, 6), referred to `point` (default its
+        reference), to the kinetic energy ``T = ½ Σ u̇ᵀ M u̇`` (the mass matrix's terms)."""
+        self._inertias.append((np.asarray(m6, dtype=float), self.attach(body, point), None, False))
+
     def hessian(self) -> np.ndarray:
         """The stiffness in all coordinates: ``Σ Tᵀ K_s T`` (3.21–3.24), (..., n, n)."""
+        return self._quadratic(self._springs, locks=True)
+
+    def mass_matrix(self) -> np.ndarray:
+        """The Hessian of the kinetic energy in all coordinates, ``Σ Tᵀ M_b T`` (4.49–4.52),
+        linearised at the posture: (..., n, n).  Coordinates that carry no inertia (β) are 0."""
+        return self._quadratic(self._inertias, locks=False)
+
+    def _quadratic(self, terms, locks: bool) -> np.ndarray:
+        """Σ Tᵀ Q T over (Q, end_i, end_j, stacked) terms: the one assembly of both forms."""
         off = self.offsets()
         n = self.size
         blocks: list[tuple[list, np.ndarray]] = []
-        for k, end_i, end_j, stacked in self._springs:
+        for k, end_i, end_j, stacked in terms:
             ends = [end_i, end_j] if k.shape[-1] == 12 else [end_i]
             # a grounded end (no coordinates) contributes nothing: keep the other's block
             live = [e for e, end in enumerate(ends) if end.terms]
@@ -199,7 +217,8 @@ class Assembly:
             if stacked:
                 local = local.sum(axis=-3)
             blocks.append((runs, local))
-        shape = np.broadcast_shapes(*(b.shape[:-2] for _, b in blocks), *(m.shape[:-1] for m in self._locks.values()))
+        lock_items = self._locks.items() if locks else ()
+        shape = np.broadcast_shapes(*(b.shape[:-2] for _, b in blocks), *(m.shape[:-1] for _, m in lock_items))
         whole = [i for i, (runs, _) in enumerate(blocks) if len(runs) == 1 and runs[0][0] == slice(0, n)]
         if whole:  # a spring that covers every coordinate in order: start from it, no scatter
             h = np.array(np.broadcast_to(blocks[whole[0]][1], shape + (n, n)))
@@ -210,7 +229,7 @@ class Assembly:
             for g1, l1 in runs:
                 for g2, l2 in runs:
                     h[..., g1, g2] += local[..., l1, l2]
-        for g, passive in self._locks.items():  # locked freedoms: decoupled, unit diagonal
+        for g, passive in lock_items:  # locked freedoms: decoupled, unit diagonal
             i = slice(off[g], off[g] + self.sizes[g])
             keep = passive.astype(float)
             h[..., i, :] *= keep[..., :, None]

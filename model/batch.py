@@ -26,8 +26,16 @@ from .sections import (
 )
 from .springs import free_free_from_clamped
 
-__all__ = ["DesignBatch", "JointConstruction", "section_properties", "section_matrix", "section_laminate",
-           "joint_members"]
+__all__ = [
+    "DesignBatch",
+    "BodyArrays",
+    "BODIES",
+    "JointConstruction",
+    "section_properties",
+    "section_matrix",
+    "section_laminate",
+    "joint_members",
+]
 
 LIMBS = ("I", "II")
 JOINTS = ("proximal", "distal")
@@ -137,6 +145,35 @@ def joint_members(designs: list[SMGDesign], joint: str) -> tuple[PiJointMembers,
     return c.members(lengths), c.props[..., 4] * c.active
 
 
+BODIES = ("drive_unit", "elbow_bracket", "wrist_bracket", "platform")
+
+
+@dataclass(frozen=True)
+class BodyArrays:
+    """Rigid-body data (MODEL.md §4, §10) per design, bodies in the order of BODIES.
+
+    mass (nd, 4) kg; com (nd, 4, 3) m and inertia (nd, 4, 3) kg·m² (principal, diagonal):
+    drive unit and brackets in the limb frame (u_J, n_J, e_z) from O_J0, O_J2, O_J3; the
+    platform in its frame (m(φ), e_z × m(φ), e_z) from P.
+    """
+
+    mass: np.ndarray
+    com: np.ndarray
+    inertia: np.ndarray
+
+    def take(self, idx) -> BodyArrays:
+        return BodyArrays(self.mass[idx], self.com[idx], self.inertia[idx])
+
+    @classmethod
+    def from_designs(cls, designs) -> BodyArrays:
+        rows = [[getattr(d.bodies, b) for b in BODIES] for d in designs]
+        return cls(
+            np.array([[b.mass for b in r] for r in rows]),
+            np.array([[b.com for b in r] for r in rows]),
+            np.array([[b.inertia_diag for b in r] for r in rows]),
+        )
+
+
 @dataclass(frozen=True)
 class DesignBatch:
     """Designs as arrays; leading axis = design.
@@ -159,6 +196,7 @@ class DesignBatch:
     theta_ref: np.ndarray
     valid: np.ndarray
     reason: np.ndarray
+    bodies: BodyArrays
 
     def __len__(self) -> int:
         return len(self.names)
@@ -184,6 +222,7 @@ class DesignBatch:
             np.array([d.reference_pose.as_tuple() for d in designs]),
             tuple(JointConstruction.from_designs(designs, j) for j in JOINTS),
             np.full(len(designs), "", dtype=object),
+            BodyArrays.from_designs(designs),
         )
 
     @classmethod
@@ -224,10 +263,11 @@ class DesignBatch:
         ref = np.column_stack([g.l0 / 2, np.zeros(n), np.full(n, z_p), np.zeros(n)])
         cons = tuple(c.take(np.zeros(n, dtype=int)) for c in one.constructions)
         names = names or [f"{base.name}#{i}" for i in range(n)]
-        return cls._build(list(names), g, full(bg.rotation_ratio), ref, cons, reason)
+        return cls._build(list(names), g, full(bg.rotation_ratio), ref, cons, reason,
+                          one.bodies.take(np.zeros(n, dtype=int)))
 
     @classmethod
-    def _build(cls, names, g, rotation_ratio, ref, constructions, reason) -> DesignBatch:
+    def _build(cls, names, g, rotation_ratio, ref, constructions, reason, bodies) -> DesignBatch:
         """Members, hinge condensation, reference-pose kinematics and α for every design."""
         members = tuple(c.members(length) for c, length in zip(constructions, (g.l2, g.l3)))
         k_art = tuple(articulated_members(m) for m in members)
@@ -245,7 +285,7 @@ class DesignBatch:
                 msg = f"{joint} Π-joint of limb {limb} flattened at the reference pose"
                 reason[flat[:, j, k] & (reason == "")] = msg
         return cls(names, g, np.asarray(rotation_ratio, dtype=float), np.asarray(ref, dtype=float), constructions,
-                   members, k_art, alpha, theta_ref, reason == "", reason)
+                   members, k_art, alpha, theta_ref, reason == "", reason, bodies)
 
     def take(self, idx) -> DesignBatch:
         """The designs at integer indices `idx` (1-D)."""
@@ -262,4 +302,5 @@ class DesignBatch:
             self.theta_ref[idx],
             self.valid[idx],
             self.reason[idx],
+            self.bodies.take(idx),
         )

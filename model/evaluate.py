@@ -17,11 +17,17 @@ from .batch import JOINTS, LIMBS, DesignBatch
 from .design import SMGDesign
 from .kinematics import inverse_kinematics, parallel_singularity_margin
 from .pi_joint import FLATTENED_TOL
-from .smg_stiffness import cartesian_stiffness, limb_fourier_coefficients, shear_angles
+from .smg_stiffness import (
+    cartesian_stiffness_from_springs,
+    limb_fourier_coefficients,
+    limb_pi_joint_stiffness,
+    shear_angles,
+)
 from .stiffness_indices import stiffness_indices
 from .test_cycle import cycle_poses
 
-__all__ = ["StiffnessResult", "evaluate_stiffness", "as_batch", "FOURIER_MIN_POSES"]
+__all__ = ["StiffnessResult", "evaluate_stiffness", "as_batch", "postures", "pi_joints_at", "Postures",
+           "FOURIER_MIN_POSES"]
 
 #: From this many poses per design on, the Π-joints are interpolated (exactly) from a few
 #: engine evaluations per design (`limb_fourier_coefficients`) instead of being
@@ -92,21 +98,34 @@ def _poses(batch: DesignBatch, poses, cycle):
     return p
 
 
-def evaluate_stiffness(designs, poses=None, *, cycle: int | None = None) -> StiffnessResult:
-    """Cartesian stiffness and indices of every design at every pose.
+@dataclass(frozen=True)
+class Postures:
+    """Kinematics of a batch at its poses, and what can be evaluated (shared by the
+    evaluators).  The `sub*` fields cover the valid designs only (indices `vidx`), with
+    poses that cannot be evaluated replaced by the design's reference pose (`subok` False)
+    so that the arrays stay finite; their results are then masked."""
 
-    designs: DesignBatch, SMGDesign or a sequence of them (n_designs).
-    poses: None (each design's reference pose), (n_poses, 4) shared by all designs, or
-    (n_designs, n_poses, 4); or cycle=n for n samples of each design's test cycle.
-    """
+    batch: DesignBatch
+    poses: np.ndarray
+    theta: np.ndarray
+    shear: np.ndarray
+    ok: np.ndarray
+    reason: np.ndarray
+    vidx: np.ndarray
+    sub: DesignBatch | None
+    subok: np.ndarray | None
+    sub_theta: np.ndarray | None
+    sub_poses: np.ndarray | None
+
+
+def postures(designs, poses=None, cycle: int | None = None) -> Postures:
+    """Inverse kinematics, shear angles and the ok mask with reasons for every design-pose."""
     batch = as_batch(designs)
     p = _poses(batch, poses, cycle)
     nd, npose = p.shape[:2]
     g = batch.geometry.map(lambda a: np.asarray(a)[:, None])
     theta, reach = inverse_kinematics(g, p)
-    alpha = batch.alpha[:, None]
-    shear = shear_angles(theta, alpha)
-
+    shear = shear_angles(theta, batch.alpha[:, None])
     reason = np.broadcast_to(batch.reason[:, None], (nd, npose)).copy()
     for j, limb in enumerate(LIMBS):
         reason[~reach[..., j] & (reason == "")] = f"pose unreachable by limb {limb}"
@@ -116,21 +135,43 @@ def evaluate_stiffness(designs, poses=None, *, cycle: int | None = None) -> Stif
         for k, joint in enumerate(JOINTS):
             reason[flat[..., j, k] & (reason == "")] = f"{joint} Π-joint of limb {limb} flattened"
     ok = reason == ""
-
-    k_full = np.full((nd, npose, 6, 6), np.nan)
     vidx = np.nonzero(batch.valid)[0]
-    if vidx.size:
-        sub = batch if vidx.size == nd else batch.take(vidx)
-        oks = ok[vidx]
-        theta_s = np.where(oks[..., None, None], theta[vidx], sub.theta_ref[:, None])
-        pose_s = np.where(oks[..., None], p[vidx], sub.reference_pose[:, None])
-        # many poses per design: interpolate the Π-joints exactly from a few samples
-        fourier = limb_fourier_coefficients(sub.alpha, sub.k_art, sub.members) if npose >= FOURIER_MIN_POSES else None
-        k, _ = cartesian_stiffness(
-            sub.geometry.map(lambda a: np.asarray(a)[:, None]), theta_s, pose_s, sub.alpha[:, None], sub.k_art,
-            sub.members, limb_fourier=fourier,
+    if not vidx.size:
+        return Postures(batch, p, theta, shear, ok, reason, vidx, None, None, None, None)
+    sub = batch if vidx.size == nd else batch.take(vidx)
+    oks = ok[vidx]
+    theta_s = np.where(oks[..., None, None], theta[vidx], sub.theta_ref[:, None])
+    pose_s = np.where(oks[..., None], p[vidx], sub.reference_pose[:, None])
+    return Postures(batch, p, theta, shear, ok, reason, vidx, sub, oks, theta_s, pose_s)
+
+
+def pi_joints_at(post: Postures):
+    """The valid designs' Π-joints in their limb frames at the (safe) postures:
+    ([K_prox, K_dist], flattened), interpolated exactly when there are many poses."""
+    sub = post.sub
+    fourier = limb_fourier_coefficients(sub.alpha, sub.k_art, sub.members) \
+        if post.poses.shape[1] >= FOURIER_MIN_POSES else None
+    return limb_pi_joint_stiffness(post.sub_theta, sub.alpha[:, None], sub.k_art, sub.members, fourier)
+
+
+def evaluate_stiffness(designs, poses=None, *, cycle: int | None = None) -> StiffnessResult:
+    """Cartesian stiffness and indices of every design at every pose.
+
+    designs: DesignBatch, SMGDesign or a sequence of them (n_designs).
+    poses: None (each design's reference pose), (n_poses, 4) shared by all designs, or
+    (n_designs, n_poses, 4); or cycle=n for n samples of each design's test cycle.
+    """
+    post = postures(designs, poses, cycle)
+    batch, p, ok, reason = post.batch, post.poses, post.ok.copy(), post.reason.copy()
+    nd, npose = p.shape[:2]
+    k_full = np.full((nd, npose, 6, 6), np.nan)
+    if post.vidx.size:
+        sub = post.sub
+        springs, _ = pi_joints_at(post)
+        k = cartesian_stiffness_from_springs(
+            sub.geometry.map(lambda a: np.asarray(a)[:, None]), post.sub_theta, post.sub_poses, springs
         )
-        k_full[vidx] = np.where(oks[..., None, None], k, np.nan)
+        k_full[post.vidx] = np.where(post.subok[..., None, None], k, np.nan)
     singular = ok & ~np.all(np.isfinite(k_full), axis=(-1, -2))
     reason[singular] = "singular stiffness (a mechanism not restrained by any member)"
     ok &= ~singular
@@ -143,9 +184,9 @@ def evaluate_stiffness(designs, poses=None, *, cycle: int | None = None) -> Stif
         kappa_r=idx.kappa_r,
         lambda_min_k22=idx.lambda_min_k22,
         lambda_min_k11=idx.lambda_min_k11,
-        theta=theta,
-        shear_deg=np.degrees(shear),
-        singularity_margin_deg=parallel_singularity_margin(theta, p[..., 3]),
+        theta=post.theta,
+        shear_deg=np.degrees(post.shear),
+        singularity_margin_deg=parallel_singularity_margin(post.theta, p[..., 3]),
         ok=ok,
         reason=reason,
     )

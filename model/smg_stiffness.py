@@ -26,6 +26,7 @@ __all__ = [
     "robot_assembly",
     "limb_assembly",
     "cartesian_stiffness",
+    "cartesian_stiffness_from_springs",
     "shear_angles",
 ]
 
@@ -173,13 +174,24 @@ def cartesian_stiffness(g: GeometryArrays, theta, pose, alpha, k_art, members, r
     kinematics; alpha (..., 2, 2); k_art = (proximal, distal) articulated members and
     members = (proximal, distal) PiJointMembers, design axis first.
     ref_point (..., 3): refer the MP's SAD to this point instead of P; limb_fourier:
-    see :func:`limb_pi_joint_stiffness`.  Each limb is assembled and condensed in its own
-    frame; only its 6×6 at the MP is rotated to F0.
+    see :func:`limb_pi_joint_stiffness`.
     Returns (K, flattened (..., 2, 2)); items with a flattened Π-joint are NaN.
     """
     theta = np.asarray(theta, dtype=float)
+    springs, flattened = limb_pi_joint_stiffness(theta, alpha, k_art, members, limb_fourier)
+    k = cartesian_stiffness_from_springs(g, theta, pose, springs, ref_point)
+    bad = np.any(flattened, axis=(-1, -2))
+    return np.where(bad[..., None, None], np.nan, k), flattened
+
+
+def cartesian_stiffness_from_springs(g: GeometryArrays, theta, pose, springs, ref_point=None) -> np.ndarray:
+    """(3.40) from the limb-frame Π-joints of :func:`limb_pi_joint_stiffness`.
+
+    Each limb is assembled and condensed in its own frame; only its 6×6 at the MP is
+    rotated to F0.
+    """
+    k_prox, k_dist = springs
     pts = limb_points(g, theta, frame="limb")
-    (k_prox, k_dist), flattened = limb_pi_joint_stiffness(theta, alpha, k_art, members, limb_fourier)
     rot = limb_rotation(theta)
     point = np.asarray(pose, dtype=float)[..., :3] if ref_point is None else np.asarray(ref_point, dtype=float)
     origin = base_points(g)  # (..., 2, 3): O_J0
@@ -188,5 +200,4 @@ def cartesian_stiffness(g: GeometryArrays, theta, pose, alpha, k_art, members, r
         local = np.einsum("...ji,...j->...i", rot[..., j, :, :], point - origin[..., j, :])
         k_limb = limb_assembly(pts, local, k_prox, k_dist, j).condensed("MP")
         k = k + rotate_stiffness(rot[..., j, :, :], k_limb)
-    bad = np.any(flattened, axis=(-1, -2))
-    return np.where(bad[..., None, None], np.nan, k), flattened
+    return k

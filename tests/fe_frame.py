@@ -36,10 +36,15 @@ class Frame:
         self.beams: list[tuple] = []
         self.rigid: list[tuple[int, int]] = []
         self.zero_length: list[tuple[int, int, dict[int, float]]] = []
+        self.masses: dict[int, list[float]] = {}
 
     def node(self, xyz) -> int:
         self.nodes.append(np.asarray(xyz, dtype=float))
         return len(self.nodes)
+
+    def mass(self, tag: int, m: float, inertia_diag) -> None:
+        """Lumped mass and rotational inertias (about global X, Y, Z) at a node."""
+        self.masses[tag] = [m, m, m, *map(float, inertia_diag)]
 
     def fix(self, tag: int) -> None:
         self.fixed.append(tag)
@@ -89,6 +94,8 @@ class Frame:
                 mats.append(mat)
                 dirs.append(dof)
             ops.element("zeroLength", ele, i, j, "-mat", *mats, "-dir", *dirs)
+        for tag, m in self.masses.items():
+            ops.mass(tag, *m)
 
     def compliance_at(self, tag: int) -> np.ndarray:
         """6×6 compliance at a node, in our [θ; δ] ← [n; f] ordering, global axes."""
@@ -117,6 +124,17 @@ class Frame:
         """6×6 stiffness at a node ([θ; δ] → [n; f]), the inverse of its compliance."""
         c = self.compliance_at(tag)
         return np.linalg.inv(0.5 * (c + c.T))
+
+
+    def frequencies_hz(self, count: int) -> np.ndarray:
+        """The `count` lowest natural frequencies (Hz) of the model with its masses."""
+        self._build()
+        ops.constraints("Transformation")
+        ops.numberer("Plain")
+        ops.system("FullGeneral")
+        lam = np.array(ops.eigen("-fullGenLapack", count))
+        ops.wipe()
+        return np.sqrt(lam) / (2 * np.pi)
 
 
 def scaled_error(k, k_ref) -> float:

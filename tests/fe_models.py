@@ -88,10 +88,13 @@ def smg_frame(design: dict, pose, theta, alpha, kt: float = 1e13, kr: float = 1e
     assert np.allclose(limbs[0]["a"], a_i, atol=1e-9) and np.allclose(limbs[1]["a"], a_ii, atol=1e-9)
     fr = Frame()
     mp = fr.node(p)
+    fr.masters = {"MP": mp}
     mats = design["materials"]
-    for _j, lp in enumerate(limbs):
+    for j, lp in enumerate(limbs):
         eb = fr.node(lp["o2"])
         wb = fr.node(lp["o3"])
+        fr.masters[f"EB_{('I', 'II')[j]}"] = eb
+        fr.masters[f"WB_{('I', 'II')[j]}"] = wb
         add_pi_joint(fr, design["proximal"], mats, lp["o1"], lp["o2"], lp["n"], lp["q"][0], None, eb)
         add_pi_joint(fr, design["distal"], mats, lp["o2"], lp["o3"], lp["n"], lp["q"][1], eb, wb)
         wa = fr.node(lp["a"])
@@ -100,3 +103,20 @@ def smg_frame(design: dict, pose, theta, alpha, kt: float = 1e13, kr: float = 1e
         fr.rigid_link(mp, ma)
         fr.revolute_z(wa, ma, kt, kr)
     return fr, mp
+
+
+def add_body_masses(fr: Frame, design: dict, phi: float) -> None:
+    """The brackets' and the platform's masses at their master nodes (their COMs in the
+    data), with principal inertias that are diagonal in F0 for these bodies (checked)."""
+    bodies = design["bodies"]
+    for key, names in (("elbow_bracket", ("EB_I", "EB_II")), ("wrist_bracket", ("WB_I", "WB_II")),
+                       ("platform", ("MP",))):
+        b = bodies[key]
+        assert np.allclose(b["com"], 0.0), "the FE reference puts each body's mass at its master node"
+        inertia = np.asarray(b["inertia_diag"])
+        if key != "platform":  # limb-frame inertia turned by θ1 about Z: diagonal if Ixx = Iyy
+            assert np.isclose(inertia[0], inertia[1])
+        else:
+            assert np.isclose(inertia[0], inertia[1])  # platform frame turned by φ
+        for name in names:
+            fr.mass(fr.masters[name], b["mass"], inertia)
