@@ -27,6 +27,8 @@ __all__ = [
     "forward_kinematics",
     "limb_points",
     "base_points",
+    "JointMotion",
+    "inverse_kinematics_rates",
     "parallel_singularity_margin",
 ]
 
@@ -196,3 +198,72 @@ def parallel_singularity_margin(theta, phi) -> np.ndarray:
     with np.errstate(invalid="ignore", divide="ignore"):
         c = np.abs(np.sum(a * b, axis=-1)) / np.linalg.norm(a, axis=-1)
     return np.degrees(np.arccos(np.clip(c, 0.0, 1.0)))
+
+
+@dataclass(frozen=True)
+class JointMotion:
+    """Joint angles with first and second time derivatives, each (..., 2 limbs, 4) (rad, /s, /s²)."""
+
+    theta: np.ndarray
+    dtheta: np.ndarray
+    ddtheta: np.ndarray
+
+
+def inverse_kinematics_rates(g: GeometryArrays, pose, dpose, ddpose) -> tuple[JointMotion, np.ndarray]:
+    """Joint angles, rates and accelerations from the platform's pose and its derivatives.
+
+    pose, dpose, ddpose: (..., 4) = (x, y, z, φ) and their first and second time
+    derivatives.  Differentiates MODEL.md §4's inverse kinematics analytically: the wrist
+    point ``A_J = P − h e_z ∓ a_J m(φ)``, its cylindrical coordinates (ρ, θJ1) about the
+    base axis, then the planar 2R problem with Jacobian ``J = [[−l2 s2, −l3 s3], [l2 c2, l3 c3]]``.
+    Returns (JointMotion, reachable (..., 2)).
+    """
+    pose, dpose, ddpose = (np.asarray(a, dtype=float) for a in (pose, dpose, ddpose))
+    theta, reach = inverse_kinematics(g, pose)
+    phi, dphi, ddphi = pose[..., 3], dpose[..., 3], ddpose[..., 3]
+    m = _m(phi)
+    mp = np.stack([-np.sin(phi), np.cos(phi), np.zeros_like(phi)], axis=-1)  # dm/dφ
+    arm = np.stack(np.broadcast_arrays(-np.asarray(g.a_I, dtype=float), np.asarray(g.a_II, dtype=float)), -1)
+    arm = arm[..., None]  # (..., 2, 1): A_J = P − h e_z + arm_J m(φ)
+    da = dpose[..., None, :3] + arm * (dphi[..., None, None] * mp[..., None, :])
+    dda = ddpose[..., None, :3] + arm * (ddphi[..., None, None] * mp[..., None, :]
+                                         - dphi[..., None, None] ** 2 * m[..., None, :])
+    t1, t2, t3 = theta[..., 0], theta[..., 1], theta[..., 2]
+    u = np.stack([np.cos(t1), np.sin(t1)], axis=-1)
+    n = np.stack([-np.sin(t1), np.cos(t1)], axis=-1)
+    pts_rho = np.hypot(*np.moveaxis(_wrist_horizontal(g, pose), -1, 0))
+    drho = np.sum(da[..., :2] * u, axis=-1)
+    dt1 = np.sum(da[..., :2] * n, axis=-1) / pts_rho
+    ddrho = np.sum(dda[..., :2] * u, axis=-1) + pts_rho * dt1**2
+    ddt1 = (np.sum(dda[..., :2] * n, axis=-1) - 2 * drho * dt1) / pts_rho
+    l2 = np.asarray(g.l2, dtype=float)[..., None]
+    l3 = np.asarray(g.l3, dtype=float)[..., None]
+    c2, s2, c3, s3 = np.cos(t2), np.sin(t2), np.cos(t3), np.sin(t3)
+    det = l2 * l3 * (c2 * s3 - s2 * c3)  # det J = l2 l3 sin(θ3 − θ2)
+    dr, dv = drho, da[..., 2]
+
+    def solve(br, bv):  # J [x2, x3] = [br, bv]
+        return (l3 * c3 * br + l3 * s3 * bv) / det, (-l2 * c2 * br - l2 * s2 * bv) / det
+
+    dt2, dt3 = solve(dr, dv)
+    ddr = ddrho + l2 * c2 * dt2**2 + l3 * c3 * dt3**2
+    ddv = dda[..., 2] + l2 * s2 * dt2**2 + l3 * s3 * dt3**2
+    ddt2, ddt3 = solve(ddr, ddv)
+    dt4 = dphi[..., None] - dt1
+    ddt4 = ddphi[..., None] - ddt1
+    motion = JointMotion(
+        theta,
+        np.stack([dt1, dt2, dt3, dt4], axis=-1),
+        np.stack([ddt1, ddt2, ddt3, ddt4], axis=-1),
+    )
+    return motion, reach
+
+
+def _wrist_horizontal(g: GeometryArrays, pose) -> np.ndarray:
+    """Horizontal vector from O_J0 to A_J: (..., 2, 2)."""
+    pose = np.asarray(pose, dtype=float)
+    m = _m(pose[..., 3])
+    a_i = pose[..., :2] - np.asarray(g.a_I)[..., None] * m[..., :2]
+    a_ii = pose[..., :2] + np.asarray(g.a_II)[..., None] * m[..., :2]
+    l0 = np.asarray(g.l0, dtype=float)
+    return np.stack([a_i, a_ii - np.stack(np.broadcast_arrays(l0, np.zeros_like(l0)), -1)], axis=-2)
