@@ -238,6 +238,39 @@ class Assembly:
             h[..., d, d] += 1.0 - keep
         return h
 
+    def spring_map(self, index: int) -> np.ndarray:
+        """The dense map T (..., 6 per live end, n) from all coordinates to spring
+        `index`'s end-plate SADs (in the order springs were added): ``u_s = T x``."""
+        k, end_i, end_j, _ = self._springs[index]
+        off = self.offsets()
+        ends = [end_i, end_j] if k.shape[-1] == 12 else [end_i]
+        rows = []
+        for end in ends:
+            parts = {g: (np.eye(6) if m is None else m) for g, m in end.terms.items()}
+            shape = np.broadcast_shapes(*(p.shape[:-2] for p in parts.values())) if parts else ()
+            t = np.zeros(shape + (6, self.size))
+            for g, m in parts.items():
+                t[..., :, off[g] : off[g] + self.sizes[g]] = m
+            rows.append(t)
+        shape = np.broadcast_shapes(*(r.shape[:-2] for r in rows))
+        return np.concatenate([np.broadcast_to(r, shape + r.shape[-2:]) for r in rows], axis=-2)
+
+    def condensation_modes(self, *keep: str | Body) -> np.ndarray:
+        """X (..., n, k): every coordinate's static response to unit motions of the kept ones
+        (the others carrying no load): ``X = [1; −K_cc⁻¹ K_ck]`` in full order.  The
+        condensed stiffness is ``Xᵀ K X``, and its derivative for a change δK of the
+        Hessian is ``Xᵀ δK X`` (the Schur complement's first variation)."""
+        h = self.hessian()
+        keep_idx = self.indices(*keep)
+        cond = np.setdiff1d(np.arange(self.size), keep_idx)
+        x = np.zeros(h.shape[:-2] + (self.size, keep_idx.size))
+        x[..., keep_idx, np.arange(keep_idx.size)] = 1.0
+        if cond.size:
+            kcc = h[..., cond[:, None], cond[None, :]]
+            kck = h[..., cond[:, None], keep_idx[None, :]]
+            x[..., cond, :] = -np.linalg.solve(kcc, kck)
+        return x
+
     def condensed(self, *keep: str | Body) -> np.ndarray:
         """The stiffness in the `keep` coordinates, every other one condensed (3.26)."""
         return condense(self.hessian(), self.indices(*keep))
