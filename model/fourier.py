@@ -60,7 +60,9 @@ def cycle_harmonics(samples: int = 4096, tol: float = 1e-3) -> CycleHarmonics:
     rms = np.sqrt(np.mean((sig - mean[:, None]) ** 2, axis=-1))
     power = amp**2 / 2
     power[:, 0] = 0.0
-    tail = np.sqrt(np.maximum(np.sum(power, -1, keepdims=True) - np.cumsum(power, -1), 0.0))
+    # Σ_{k>H} from the top down (no cancellation): entry H is what H harmonics leave
+    above = np.concatenate([np.cumsum(power[:, ::-1], -1)[:, ::-1][:, 1:], np.zeros((3, 1))], -1)
+    tail = np.sqrt(above)
     remainder = tail / rms[:, None]
     needed = np.argmax(remainder < tol, axis=-1)
     return CycleHarmonics(amp, phase, rms, remainder, needed, tol, sig, mean)
