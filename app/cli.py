@@ -3,6 +3,8 @@
     smg stiffness DESIGN.json --pose x,y,z,phi [--pose ...] [--cycle N] [--json]
     smg constructions [--design DESIGN.json] [--json]
     smg laminate 0,90,90,0 [--material ltm25] [--json]
+    smg frequencies DESIGN.json --pose x,y,z,phi [--lumped] [--json]
+    smg analyze DESIGN.json --out DIR [--samples N] [--json]
 
 DESIGN is a path to a design in the interchange format (MODEL.md §10) or a preset name
 (``reference``).  Bad input exits with status 2 and one line per problem, naming the field.
@@ -194,6 +196,65 @@ def cmd_laminate(args) -> int:
     return 0
 
 
+def cmd_frequencies(args) -> int:
+    from model.dynamics import natural_frequencies
+
+    design = load_design(args.design)
+    poses = [parse_pose(p) for p in (args.pose or [])]
+    res = natural_frequencies(design, np.array(poses) if poses else None, lumped=args.lumped)
+    rows = []
+    for i in range(res.poses.shape[1]):
+        ok = bool(res.ok[0, i])
+        rows.append({
+            "pose": dict(zip(("x", "y", "z", "phi"), map(float, res.poses[0, i]))),
+            "reachable": ok,
+            "frequencies_hz": [float(f) for f in res.frequencies_hz[0, i]] if ok else None,
+            "reason": str(res.reason[0, i]) or None,
+        })
+    if args.json:
+        print(json.dumps(rows[0] if len(rows) == 1 else {"results": rows}, indent=1))
+        return 0
+    mode = "half of each member's mass lumped on its end bodies" if args.lumped else "massless members"
+    print(f"design {design.name}: natural frequencies [Hz], motors locked, {mode}")
+    for r in rows:
+        p = r["pose"]
+        head = f"pose ({p['x']:.4f}, {p['y']:.4f}, {p['z']:.4f}) m, φ = {math.degrees(p['phi']):.2f}°:"
+        if r["frequencies_hz"] is None:
+            print(f"{head} {r['reason']}")
+        else:
+            print(head, " ".join(f"{f:.4g}" for f in r["frequencies_hz"]))
+    return 0
+
+
+def cmd_analyze(args) -> int:
+    from .analysis import write_analysis
+
+    design = load_design(args.design)
+    if args.samples < 2:
+        raise CliError(f"--samples: need at least 2, got {args.samples}")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise CliError(f"--out: {args.out} exists and is not a folder")
+    try:
+        summary = write_analysis(design, out, args.samples)
+    except ValueError as e:
+        raise CliError(str(e)) from None
+    if args.json:
+        print(json.dumps(summary, indent=1))
+    else:
+        print(f"design {design.name}: analysis along the test cycle ({args.samples} samples) written to {out}/")
+        print(f"  min κ_t {summary['kappa_t_min_N']:.6g} N at t = {summary['kappa_t_min_at_s']:.4f} s; "
+              f"min κ_r {summary['kappa_r_min_Nm']:.6g} N·m at t = {summary['kappa_r_min_at_s']:.4f} s")
+        print(f"  lowest natural frequency {summary['lowest_frequency_hz']:.4g} Hz at "
+              f"t = {summary['lowest_frequency_at_s']:.4f} s (harmonic "
+              f"{summary['resonance_at_lowest_frequency']['harmonic']})")
+        print("  peak actuator torques [N·m]: " + ", ".join(
+            f"{k} {v:.4g}" for k, v in summary["peak_actuator_torque_Nm"].items()))
+        print(f"  harmonics needed (rms < {summary['harmonics_tolerance']:g} relative): " + ", ".join(
+            f"{k} {v}" for k, v in summary["harmonics_needed"].items()))
+    return 0
+
+
 def cmd_stiffness(args) -> int:
     design = load_design(args.design)
     poses = [parse_pose(p) for p in (args.pose or [])]
@@ -230,6 +291,18 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--cycle", type=int, metavar="N", help="N samples of the design's test cycle instead")
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=cmd_stiffness)
+    fq = sub.add_parser("frequencies", help="natural frequencies of one design at given poses")
+    fq.add_argument("design", help="design JSON or preset name")
+    fq.add_argument("--pose", action="append", metavar="x,y,z,phi", help="pose of P (m, rad); repeatable")
+    fq.add_argument("--lumped", action="store_true", help="lump half of each member's mass on its end bodies")
+    fq.add_argument("--json", action="store_true", help="print JSON")
+    fq.set_defaults(func=cmd_frequencies)
+    an = sub.add_parser("analyze", help="all analyses along the test cycle: plots, CSV and JSON")
+    an.add_argument("design", help="design JSON or preset name")
+    an.add_argument("--out", required=True, help="output folder (created)")
+    an.add_argument("--samples", type=int, default=101, help="instants along the cycle (default 101)")
+    an.add_argument("--json", action="store_true", help="print the summary as JSON")
+    an.set_defaults(func=cmd_analyze)
     c = sub.add_parser("constructions", help="the Π-joint construction presets: clamped stiffness and mass")
     c.add_argument("--design", help="base design (default: the reference design)")
     c.add_argument("--json", action="store_true", help="print JSON")

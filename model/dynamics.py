@@ -119,13 +119,17 @@ def _lump_members(asm: Assembly, sub, pts) -> None:
                 asm.add_inertia(asm.bodies[body], m6.sum(axis=-3))
 
 
-def generalized_eigh(k, m) -> tuple[np.ndarray, np.ndarray]:
+def generalized_eigh(k, m, vectors: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """Eigenpairs of ``K v = λ M v`` (M positive definite), batched: λ ascending (..., n)
-    and M-orthonormal modes (..., n, n) (columns), via M = L Lᵀ, L⁻¹ K L⁻ᵀ y = λ y."""
-    low = np.linalg.cholesky(m)
-    inv = np.linalg.inv(low)
-    a = inv @ k @ np.swapaxes(inv, -1, -2)
-    lam, y = np.linalg.eigh(0.5 * (a + np.swapaxes(a, -1, -2)))
+    and M-orthonormal modes (..., n, n) (columns; None unless `vectors`), via M = L Lᵀ,
+    L⁻¹ K L⁻ᵀ y = λ y."""
+    inv = np.linalg.inv(np.linalg.cholesky(m))
+    half = np.ascontiguousarray(np.swapaxes(inv @ k, -1, -2))  # (L⁻¹K)ᵀ = K L⁻ᵀ, K symmetric
+    a = inv @ half
+    a = 0.5 * (a + np.swapaxes(a, -1, -2))
+    if not vectors:
+        return np.linalg.eigvalsh(a), None
+    lam, y = np.linalg.eigh(a)
     return lam, np.swapaxes(inv, -1, -2) @ y
 
 
@@ -157,7 +161,7 @@ def natural_frequencies(designs, poses=None, *, cycle: int | None = None, lumped
     ok, reason = post.ok.copy(), post.reason.copy()
     if post.vidx.size:
         k, m, _ = robot_dynamics(post, lumped)
-        lam, vec = generalized_eigh(k, m)
+        lam, vec = generalized_eigh(k, m, vectors=modes)
         f = np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi)
         freq[post.vidx] = np.where(post.subok[..., None], f, np.nan)
         if modes:

@@ -1,0 +1,89 @@
+"""Natural-frequency throughput and one full `smg analyze` (issue 4's benchmark).
+
+    python benchmarks/bench_dynamics.py [--quick]
+
+One core.  Frequencies of the 20-coordinate model (K and M assembled, generalized
+eigenproblem) in design-poses/s at batch 1, 100 and 10 000, beside a Python loop over
+single design-poses and the FE route (an OpenSees modal analysis per design-pose), all
+measured in this run; and the wall time of `smg analyze` on the reference design.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_v] = "1"
+
+import argparse  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from bench_stiffness import random_vectors, timed  # noqa: E402
+from model import DesignBatch, cycle_poses, evaluate_stiffness, preset  # noqa: E402
+from model.dynamics import natural_frequencies  # noqa: E402
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args()
+    min_time = 0.1 if args.quick else 0.5
+    base = preset()
+    one = DesignBatch.from_designs(base)
+    poses = cycle_poses(one.reference_pose[0], 2.0, 32)
+    loop_rate = len(poses) / timed(lambda: [natural_frequencies(one, p[None]) for p in poses], min_time)
+    fe_rate = None
+    try:
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+        from fe_models import add_body_masses, smg_frame
+
+        data = base.to_interchange()
+        theta = evaluate_stiffness(one, poses[:4]).theta[0]
+
+        def fe():
+            for i in range(4):
+                fr, _ = smg_frame(data, poses[i], theta[i], one.alpha[0], kt=1e12, kr=1e10)
+                add_body_masses(fr, data, poses[i][3])
+                fr.frequencies_hz(6)
+
+        fe_rate = 4 / timed(fe, min_time, 20)
+    except ImportError as e:
+        print(f"(FE baseline skipped: {e})")
+    print(f"baseline  python loop over single design-poses : {loop_rate:10,.0f} design-poses/s")
+    if fe_rate:
+        print(f"baseline  OpenSees modal analysis per pose      : {fe_rate:10,.0f} design-poses/s "
+              f"({1e3 / fe_rate:.1f} ms each)")
+    print()
+    head = f"{'batch':>7} {'shape':<24} {'design-poses/s':>15} {'µs each':>9} {'× loop':>8} {'× FE':>8}"
+    print(head)
+    print("-" * len(head))
+    rng = np.random.default_rng(1)
+
+    def row(n, label, dt):
+        rate = n / dt
+        fe_ratio = f"{rate / fe_rate:8.0f}" if fe_rate else f"{'-':>8}"
+        print(f"{n:7d} {label:<24} {rate:15,.0f} {1e6 * dt / n:9.2f} {rate / loop_rate:8.1f} {fe_ratio}")
+
+    for n in (1, 100, 10_000):
+        p = cycle_poses(one.reference_pose[0], 2.0, n) if n > 1 else one.reference_pose
+        row(n, "1 design × n poses", timed(lambda p=p: natural_frequencies(one, p), min_time))
+    for n in (100, 10_000):
+        b = DesignBatch.from_thesis_vectors(random_vectors(n, rng), base)
+        row(n, "n designs × 1 pose", timed(lambda b=b: natural_frequencies(b), min_time))
+    from app.analysis import write_analysis
+
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        write_analysis(base, Path(tmp), 101)
+        wall = time.perf_counter() - t0
+    print(f"\nsmg analyze reference --samples 101 (all analyses, 8 plots, CSV, JSON): {wall:.2f} s wall")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
