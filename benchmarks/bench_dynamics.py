@@ -22,8 +22,8 @@ import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-
 from bench_stiffness import random_vectors, timed  # noqa: E402
+
 from model import DesignBatch, cycle_poses, evaluate_stiffness, preset  # noqa: E402
 from model.dynamics import natural_frequencies  # noqa: E402
 
