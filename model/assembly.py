@@ -312,9 +312,9 @@ def _runs(spans: list[tuple[int, int]]) -> list[tuple[slice, slice]]:
     return [(slice(g, g + n), slice(lo, lo + n)) for g, lo, n in runs]
 
 
-#: Batches at least this large with at most this many condensed coordinates are solved
-#: by elimination vectorized over the batch (LAPACK's per-matrix call costs ~1.5 µs).
-_VECTOR_SOLVE_MIN = 64
+#: Batched systems with at most this many condensed coordinates are solved by elimination
+#: vectorized over the batch (LAPACK's per-matrix call costs ~1.5 µs); the choice depends
+#: on the shape only, never on the batch size, so a result never depends on its batch.
 _VECTOR_SOLVE_MAX_N = 24
 
 
@@ -364,7 +364,7 @@ def condense(h: np.ndarray, keep: np.ndarray) -> np.ndarray:
         return kkk
     kcc = h[..., cond[:, None], cond[None, :]]
     kck = h[..., cond[:, None], keep[None, :]]
-    if kcc.ndim > 2 and int(np.prod(kcc.shape[:-2])) >= _VECTOR_SOLVE_MIN and cond.size <= _VECTOR_SOLVE_MAX_N:
+    if kcc.ndim > 2 and cond.size <= _VECTOR_SOLVE_MAX_N:
         x, bad = _solve_spd(kcc, kck)
         bad = bad if bad.any() else None
     else:
