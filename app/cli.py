@@ -5,6 +5,7 @@
     smg laminate 0,90,90,0 [--material ltm25] [--json]
     smg frequencies DESIGN.json --pose x,y,z,phi [--lumped] [--json]
     smg analyze DESIGN.json --out DIR [--samples N] [--json]
+    smg optimize SPEC.json|--thesis --out DIR [--population N] [--generations N] [--seed N] [--resume CKPT]
 
 DESIGN is a path to a design in the interchange format (MODEL.md §10) or a preset name
 (``reference``).  Bad input exits with status 2 and one line per problem, naming the field.
@@ -255,6 +256,63 @@ def cmd_analyze(args) -> int:
     return 0
 
 
+def cmd_optimize(args) -> int:
+    from optimizer import OptimizationRun, resolve_spec
+
+    from .optimize_cli import run_optimization
+
+    if args.resume:
+        path = Path(args.resume)
+        if not path.is_file():
+            raise CliError(f"--resume: {args.resume}: no such checkpoint file")
+        run = OptimizationRun.from_state(path.read_bytes())
+        if args.spec or args.thesis:
+            raise CliError("--resume continues the checkpoint's own spec: give no SPEC or --thesis")
+    else:
+        if args.thesis == bool(args.spec):
+            raise CliError("give a SPEC.json or --thesis (not both)")
+        data = {"preset": "thesis"} if args.thesis else _read_json(args.spec, "SPEC")
+        algo = data.setdefault("algorithm", {}) if isinstance(data, dict) else {}
+        for key in ("population", "generations", "seed"):
+            if getattr(args, key) is not None:
+                algo[key] = getattr(args, key)
+        try:
+            spec = resolve_spec(data)
+        except ValidationError as e:
+            raise CliError(describe_validation_error(e)) from None
+        except (KeyError, TypeError) as e:
+            raise CliError(str(e).strip("'\"")) from None
+        if spec.algorithm.population * spec.algorithm.generations > args.max_evaluations:
+            raise CliError(f"algorithm: population × generations = "
+                           f"{spec.algorithm.population * spec.algorithm.generations} exceeds "
+                           f"--max-evaluations {args.max_evaluations}")
+        run = OptimizationRun(spec)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise CliError(f"--out: {args.out} exists and is not a folder")
+    res = run_optimization(run, out, progress=not args.quiet)
+    rows = res.rows()
+    last = res.history[-1] if res.history else {}
+    if rows:
+        sii = [r["sii"] for r in rows]
+        print(f"{run.spec.name}: {len(rows)} designs on the front after {last.get('generation')} generations "
+              f"({last.get('evaluations')} evaluations, hypervolume {last.get('hypervolume', 0):.5g}); "
+              f"SII {min(sii):.3f} to {max(sii):.3f}; results in {out}/")
+    else:
+        print(f"{run.spec.name}: no feasible design found; results in {out}/")
+    return 0
+
+
+def _read_json(ref: str, what: str):
+    path = Path(ref)
+    if not path.is_file():
+        raise CliError(f"{ref}: no such file")
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as e:
+        raise CliError(f"{ref}: invalid JSON at line {e.lineno} column {e.colno}: {e.msg}") from None
+
+
 def cmd_stiffness(args) -> int:
     design = load_design(args.design)
     poses = [parse_pose(p) for p in (args.pose or [])]
@@ -303,6 +361,17 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument("--samples", type=int, default=101, help="instants along the cycle (default 101)")
     an.add_argument("--json", action="store_true", help="print the summary as JSON")
     an.set_defaults(func=cmd_analyze)
+    op = sub.add_parser("optimize", help="NSGA-II over the design space: Pareto front, history, plot")
+    op.add_argument("spec", nargs="?", help="run spec JSON (see optimizer.run_spec_schema)")
+    op.add_argument("--thesis", action="store_true", help="the thesis's run (population 100, 1000 generations)")
+    op.add_argument("--out", required=True, help="output folder (created)")
+    op.add_argument("--population", type=int, help="override the population size")
+    op.add_argument("--generations", type=int, help="override the number of generations")
+    op.add_argument("--seed", type=int, help="override the seed")
+    op.add_argument("--resume", metavar="CHECKPOINT", help="continue from a checkpoint.pkl")
+    op.add_argument("--max-evaluations", type=int, default=10_000_000, help="refuse larger runs")
+    op.add_argument("--quiet", action="store_true", help="no progress bar")
+    op.set_defaults(func=cmd_optimize)
     c = sub.add_parser("constructions", help="the Π-joint construction presets: clamped stiffness and mass")
     c.add_argument("--design", help="base design (default: the reference design)")
     c.add_argument("--json", action="store_true", help="print JSON")

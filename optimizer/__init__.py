@@ -1,0 +1,6 @@
+"""smg-design's optimiser: NSGA-II (pymoo) over link lengths and Π-joint constructions."""
+
+from .run import OptimizationRun, RunResult, SMGProblem
+from .spec import PRESETS, RunSpec, resolve_spec, run_spec_schema
+
+__all__ = ["OptimizationRun", "RunResult", "SMGProblem", "RunSpec", "PRESETS", "resolve_spec", "run_spec_schema"]

@@ -1,0 +1,168 @@
+"""Objectives and constraints of a whole population, batched (issue 5, item 3).
+
+Each objective's natural value (κ_t in N, κ_r in N·m, moving mass in kg, the lowest
+natural frequency in Hz, the workspace volume in m³) is normalised by the base design's
+(``F = −v/v0`` maximised, ``F = v/v0`` minimised, pymoo minimises).  Constraints, each
+≤ 0 when met: the design is usable and its reference pose reachable (l2, l3 > 0 among
+them), every cycle pose reachable (option), workspace ≥ V_min, lowest frequency ≥ f_min
+(option).  An unusable design gets F = 0 (never a NaN) and a positive violation, with its
+reason kept.  Populations are split into fixed chunks (`evaluation.chunk` designs),
+evaluated one after the other or on a Dask cluster: the same chunks either way, so the
+results are identical.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from model import evaluate_stiffness
+from model.constructions import joint_masses
+from model.dynamics import natural_frequencies
+from model.workspace import workspace_volume
+
+from .design_space import DesignSpace
+from .spec import OBJECTIVES, RunSpec
+
+__all__ = ["Evaluation", "evaluate_chunk", "objective_label", "Context"]
+
+
+def objective_label(o) -> str:
+    """Column name of an objective: `kappa_t`, `kappa_t_cycle_min`, …"""
+    return o.name if o.mode == "pose" or o.name in ("mass", "workspace") else f"{o.name}_{o.mode}"
+
+
+@dataclass
+class Evaluation:
+    """Per design of a chunk: F (n, n_obj), G (n, n_con), natural objective values
+    {label: (n,)}, extra columns {name: (n,)} (workspace, SII, …) and reasons (n,)."""
+
+    F: np.ndarray
+    G: np.ndarray
+    values: dict
+    extra: dict
+    reason: np.ndarray
+
+    @staticmethod
+    def concat(parts: list[Evaluation]) -> Evaluation:
+        return Evaluation(
+            np.concatenate([p.F for p in parts]), np.concatenate([p.G for p in parts]),
+            {k: np.concatenate([p.values[k] for p in parts]) for k in parts[0].values},
+            {k: np.concatenate([p.extra[k] for p in parts]) for k in parts[0].extra},
+            np.concatenate([p.reason for p in parts]),
+        )
+
+
+def _reduce(values, ok, mode):
+    """Min or mean over the evaluable cycle poses (NaN when none is: the design is then
+    infeasible through the cycle constraint)."""
+    vals = np.where(ok, values, np.nan)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return np.nanmin(vals, axis=-1) if mode == "cycle_min" else np.nanmean(vals, axis=-1)
+
+
+def raw_values(spec: RunSpec, batch) -> dict:
+    """Natural objective values and constraint quantities of a DesignBatch (all usable)."""
+    n = len(batch)
+    need_cycle = spec.constraints.cycle_reachable or any(o.mode != "pose" for o in spec.objectives)
+    samples = spec.evaluation.samples
+    out = {}
+    pose = evaluate_stiffness(batch)
+    out["pose_ok"] = pose.ok[:, 0]
+    out["kappa_t_pose"], out["kappa_r_pose"] = pose.kappa_t[:, 0], pose.kappa_r[:, 0]
+    cyc = evaluate_stiffness(batch, cycle=samples) if need_cycle else None
+    if cyc is not None:
+        out["cycle_ok_fraction"] = cyc.ok.mean(axis=-1)
+        for m in ("cycle_min", "cycle_mean"):
+            out[f"kappa_t_{m}"] = _reduce(cyc.kappa_t, cyc.ok, m)
+            out[f"kappa_r_{m}"] = _reduce(cyc.kappa_r, cyc.ok, m)
+    modes = {o.mode for o in spec.objectives if o.name == "frequency"}
+    if spec.constraints.frequency_min_hz is not None:
+        modes.add("pose")
+    if "pose" in modes:
+        out["frequency_pose"] = natural_frequencies(batch).frequencies_hz[:, 0, 0]
+    if modes - {"pose"}:
+        fc = natural_frequencies(batch, cycle=samples)
+        for m in modes - {"pose"}:
+            out[f"frequency_{m}"] = _reduce(fc.frequencies_hz[..., 0], fc.ok, m)
+    b = batch.bodies.mass
+    out["mass"] = 2 * np.sum(joint_masses(batch), axis=-1) + 2 * b[:, :3].sum(-1) + b[:, 3]
+    out["workspace"] = workspace_volume(batch.geometry)
+    out["n"] = n
+    return out
+
+
+@dataclass
+class Context:
+    """What every chunk needs: the spec, the design space, the base design's values."""
+
+    spec: RunSpec
+    space: DesignSpace
+    reference: dict
+
+    @classmethod
+    def build(cls, spec: RunSpec, space: DesignSpace) -> Context:
+        from model import DesignBatch
+
+        ref = raw_values(spec, DesignBatch.from_designs(space.base))
+        return cls(spec, space, {k: (float(v[0]) if isinstance(v, np.ndarray) else v) for k, v in ref.items()})
+
+    def v_min(self) -> float:
+        c = self.spec.constraints
+        if c.workspace_min_m3 is not None:
+            return c.workspace_min_m3
+        return (c.workspace_min_ratio or 0.0) * self.reference["workspace"]
+
+
+def _key(o) -> str:
+    return o.name if o.name in ("mass", "workspace") else f"{o.name}_{o.mode}"
+
+
+def evaluate_chunk(ctx: Context, x) -> Evaluation:
+    """Objectives and constraints of designs x (n, n_var) (see the module doc)."""
+    spec = ctx.spec
+    x = np.atleast_2d(np.asarray(x, dtype=float))
+    n = len(x)
+    batch, index, reason = ctx.space.decode(x)
+    objs = spec.objectives
+    cons = ["usable"] + (["cycle"] if spec.constraints.cycle_reachable else []) + ["workspace"] + (
+        ["frequency"] if spec.constraints.frequency_min_hz is not None else [])
+    F = np.zeros((n, len(objs)))
+    G = np.zeros((n, len(cons)))
+    G[:, 0] = 1.0
+    values = {objective_label(o): np.full(n, np.nan) for o in objs}
+    extra = {k: np.full(n, np.nan) for k in ("workspace_m3", "cycle_ok_fraction", "kappa_t_pose", "kappa_r_pose",
+                                              "mass_kg", "sii")}
+    if batch is not None and len(index):
+        raw = raw_values(spec, batch)
+        ok = batch.valid & raw["pose_ok"]
+        rows = index[ok]
+        reason[index[~ok & (reason[index] == "")]] = "reference pose not evaluable"
+        for j, o in enumerate(objs):
+            v = raw[_key(o)][ok]
+            values[objective_label(o)][rows] = v
+            sense = OBJECTIVES[o.name][1]
+            F[rows, j] = -sense * np.nan_to_num(v, nan=0.0) / ctx.reference[_key(o)]
+        G[rows, 0] = 0.0
+        col = 1
+        if spec.constraints.cycle_reachable:
+            G[rows, col] = 1.0 - raw["cycle_ok_fraction"][ok]
+            extra["cycle_ok_fraction"][rows] = raw["cycle_ok_fraction"][ok]
+            col += 1
+        vmin = ctx.v_min()
+        G[rows, col] = (vmin - raw["workspace"][ok]) / max(vmin, 1e-12) if vmin > 0 else -raw["workspace"][ok]
+        col += 1
+        if spec.constraints.frequency_min_hz is not None:
+            fmin = spec.constraints.frequency_min_hz
+            G[rows, col] = (fmin - raw["frequency_pose"][ok]) / fmin
+        extra["workspace_m3"][rows] = raw["workspace"][ok]
+        extra["kappa_t_pose"][rows] = raw["kappa_t_pose"][ok]
+        extra["kappa_r_pose"][rows] = raw["kappa_r_pose"][ok]
+        extra["mass_kg"][rows] = raw["mass"][ok]
+        extra["sii"][rows] = 0.5 * (raw["kappa_t_pose"][ok] / ctx.reference["kappa_t_pose"]
+                                    + raw["kappa_r_pose"][ok] / ctx.reference["kappa_r_pose"])
+    G = np.nan_to_num(G, nan=1.0)
+    return Evaluation(F, G, values, extra, reason)

@@ -1,0 +1,238 @@
+"""The optimisation run: a pymoo batch Problem, NSGA-II in an ask/tell loop, history,
+checkpoints and the Pareto front (issue 5, items 1, 6–8).
+
+No I/O here: a checkpoint is bytes (`OptimizationRun.state`), which the caller stores;
+`OptimizationRun.from_state` resumes from them exactly (pymoo keeps its random generator
+in the algorithm, which the state pickles).  Distributed evaluation: give a
+`dask.distributed.Client` (or set `evaluation.dask_scheduler`); each population is split
+into the same fixed chunks as locally and the chunks evaluated on the cluster.
+"""
+
+from __future__ import annotations
+
+import pickle
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pymoo.algorithms.moo.nsga2 import NSGA2
+from pymoo.core.problem import Problem
+from pymoo.core.repair import Repair
+from pymoo.indicators.hv import HV
+from pymoo.operators.crossover.sbx import SBX
+from pymoo.operators.mutation.pm import PM
+from pymoo.operators.sampling.rnd import FloatRandomSampling
+from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+
+from model import preset
+
+from .design_space import DesignSpace
+from .evaluation import Context, Evaluation, evaluate_chunk, objective_label
+from .spec import OBJECTIVES, RunSpec
+
+__all__ = ["SMGProblem", "OptimizationRun", "RunResult", "hypervolume_reference"]
+
+
+class SMGProblem(Problem):
+    """A pymoo Problem over a design space: one `_evaluate` call per population, the
+    evaluator batched inside (in fixed chunks, locally or on a Dask client)."""
+
+    def __init__(self, spec: RunSpec, client=None):
+        base = preset() if spec.base_design == "reference" else spec.base_design
+        self.space = DesignSpace(spec.design_space, base)
+        self.ctx = Context.build(spec, self.space)
+        self.spec = spec
+        self.client = client
+        n_con = 2 + int(spec.constraints.cycle_reachable) + int(spec.constraints.frequency_min_hz is not None)
+        super().__init__(n_var=self.space.n_var, n_obj=len(spec.objectives), n_ieq_constr=n_con,
+                         xl=self.space.xl, xu=self.space.xu, vtype=float)
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["client"] = None  # a cluster connection is not part of the run's state
+        return state
+
+    def evaluate_population(self, x) -> Evaluation:
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        size = self.spec.evaluation.chunk
+        chunks = [x[i:i + size] for i in range(0, len(x), size)]
+        if self.client is not None and len(chunks):
+            futures = self.client.map(evaluate_chunk, [self.ctx] * len(chunks), chunks, pure=False)
+            parts = self.client.gather(futures)
+        else:
+            parts = [evaluate_chunk(self.ctx, c) for c in chunks]
+        return Evaluation.concat(parts)
+
+    def _evaluate(self, x, out, *args, **kwargs):
+        ev = self.evaluate_population(x)
+        out["F"] = ev.F
+        out["G"] = ev.G
+
+
+class _Rounding(Repair):
+    """Round the integer and choice variables (the documented mixed encoding)."""
+
+    def __init__(self, space: DesignSpace):
+        super().__init__()
+        self.space = space
+
+    def _do(self, problem, x, **kwargs):
+        return self.space.repair(x)
+
+
+def hypervolume_reference(spec: RunSpec) -> np.ndarray:
+    """The hypervolume's reference point in the normalised objectives: 0 for maximised ones
+    (no stiffness, frequency or workspace at all) and 2 for minimised ones (twice the base
+    design's mass), unless the spec gives one."""
+    if spec.hypervolume_reference is not None:
+        return np.asarray(spec.hypervolume_reference, dtype=float)
+    return np.array([0.0 if OBJECTIVES[o.name][1] > 0 else 2.0 for o in spec.objectives])
+
+
+@dataclass
+class RunResult:
+    """The front (rows = designs): X, named parameters, natural objective values,
+    constraint quantities, SII; and the per-generation history."""
+
+    spec: RunSpec
+    X: np.ndarray
+    F: np.ndarray
+    parameters: list[dict]
+    values: dict
+    extra: dict
+    history: list[dict]
+    hypervolume_reference: np.ndarray
+
+    def rows(self) -> list[dict]:
+        """One dict per front member: parameters, objectives, constraint values, sii."""
+        out = []
+        for i, p in enumerate(self.parameters):
+            r = {k: (float(v) if isinstance(v, (float, np.floating)) else v) for k, v in p.items()}
+            r["l2"], r["l3"] = float(self.extra["l2"][i]), float(self.extra["l3"][i])
+            r.update({k: float(v[i]) for k, v in self.values.items()})
+            r.update({k: float(v[i]) for k, v in self.extra.items() if k not in ("l2", "l3")})
+            out.append(r)
+        return out
+
+
+@dataclass
+class OptimizationRun:
+    """NSGA-II over the spec's design space in an ask/tell loop."""
+
+    spec: RunSpec
+    client: object = None
+    history: list[dict] = field(default_factory=list)
+
+    def __post_init__(self):
+        if self.client is None and self.spec.evaluation.dask_scheduler:
+            from distributed import Client  # optional dependency: pip install smg-design[dask]
+
+            self.client = Client(self.spec.evaluation.dask_scheduler)
+        self.problem = SMGProblem(self.spec, self.client)
+        a = self.spec.algorithm
+        self.algorithm = NSGA2(
+            pop_size=a.population,
+            sampling=FloatRandomSampling(),
+            crossover=SBX(prob=a.crossover_prob, eta=a.crossover_eta),
+            mutation=PM(prob=1.0, prob_var=a.mutation_prob, eta=a.mutation_eta),
+            repair=_Rounding(self.problem.space),
+            eliminate_duplicates=True,
+        )
+        self.algorithm.setup(self.problem, termination=("n_gen", a.generations), seed=a.seed, verbose=False)
+        self._hv = HV(ref_point=hypervolume_reference(self.spec))
+        self.elapsed = 0.0
+
+    # -- the loop -------------------------------------------------------------------------
+    @property
+    def generation(self) -> int:
+        return len(self.history)
+
+    @property
+    def done(self) -> bool:
+        return not self.algorithm.has_next()
+
+    def step(self) -> dict:
+        """One generation: ask, evaluate (the whole population in one call), tell, record."""
+        t0 = time.perf_counter()
+        pop = self.algorithm.ask()
+        self.algorithm.evaluator.eval(self.problem, pop)
+        self.algorithm.tell(infills=pop)
+        self.elapsed += time.perf_counter() - t0
+        rec = self._record()
+        self.history.append(rec)
+        return rec
+
+    def run(self, on_generation=None, on_checkpoint=None) -> RunResult:
+        """Run to the end; `on_generation(record)` after each generation and
+        `on_checkpoint(state_bytes)` every `checkpoint_every` generations."""
+        while not self.done:
+            rec = self.step()
+            if on_generation is not None:
+                on_generation(rec)
+            if on_checkpoint is not None and self.generation % self.spec.checkpoint_every == 0:
+                on_checkpoint(self.state())
+        return self.result()
+
+    def _front(self):
+        pop = self.algorithm.pop
+        F, G = pop.get("F"), pop.get("G")
+        feasible = np.all(G <= 0, axis=1)
+        if not feasible.any():
+            return pop.get("X")[:0], F[:0]
+        X, F = pop.get("X")[feasible], F[feasible]
+        nd = NonDominatedSorting().do(F, only_non_dominated_front=True)
+        order = np.lexsort(F[nd].T[::-1])
+        idx = np.asarray(nd)[order]
+        return X[idx], F[idx]
+
+    def _record(self) -> dict:
+        X, F = self._front()
+        hv = float(self._hv(F)) if len(F) else 0.0
+        best = {}
+        for j, o in enumerate(self.spec.objectives):
+            if len(F):
+                ref = self.problem.ctx.reference[o.name if o.name in ("mass", "workspace") else f"{o.name}_{o.mode}"]
+                best[objective_label(o)] = float(-OBJECTIVES[o.name][1] * F[:, j].min() * ref)
+            else:
+                best[objective_label(o)] = None
+        pop = self.algorithm.pop
+        return {"generation": self.algorithm.n_gen - 1 if self.algorithm.n_gen else 0,
+                "evaluations": int(self.algorithm.evaluator.n_eval), "hypervolume": hv,
+                "non_dominated": int(len(F)), "feasible": int(np.sum(np.all(pop.get("G") <= 0, axis=1))),
+                "best": best, "elapsed_s": self.elapsed}
+
+    # -- checkpoints ---------------------------------------------------------------------
+    def state(self) -> bytes:
+        """The run's complete state (algorithm with its random generator, history) as bytes."""
+        return pickle.dumps({"spec": self.spec.model_dump(mode="json"), "algorithm": self.algorithm,
+                             "history": self.history, "elapsed": self.elapsed}, protocol=pickle.HIGHEST_PROTOCOL)
+
+    @classmethod
+    def from_state(cls, data: bytes, client=None) -> OptimizationRun:
+        """Resume a run from :meth:`state` (the continuation equals the uninterrupted run)."""
+        st = pickle.loads(data)  # noqa: S301 - the project's own checkpoint
+        run = cls.__new__(cls)
+        run.spec = RunSpec.model_validate(st["spec"])
+        run.client = client
+        run.algorithm = st["algorithm"]
+        run.problem = run.algorithm.problem
+        run.problem.client = client
+        run.history = st["history"]
+        run.elapsed = st["elapsed"]
+        run._hv = HV(ref_point=hypervolume_reference(run.spec))
+        return run
+
+    # -- results -------------------------------------------------------------------------
+    def result(self) -> RunResult:
+        """The current front, re-evaluated for its named values."""
+        X, F = self._front()
+        ev = self.problem.evaluate_population(X) if len(X) else None
+        params = self.problem.space.describe(X) if len(X) else []
+        extra = dict(ev.extra) if ev is not None else {}
+        if len(X):
+            from model import DesignBatch
+
+            batch = DesignBatch.from_thesis_vectors(X[:, :5], self.problem.space.base)
+            extra["l2"], extra["l3"] = batch.geometry.l2, batch.geometry.l3
+        return RunResult(self.spec, X, F, params, ev.values if ev is not None else {}, extra, list(self.history),
+                         hypervolume_reference(self.spec))
