@@ -226,14 +226,15 @@ class DesignBatch:
         )
 
     @classmethod
-    def from_thesis_vectors(cls, x, base: SMGDesign, names=None) -> DesignBatch:
+    def from_thesis_vectors(cls, x, base: SMGDesign, names=None, base_batch: DesignBatch | None = None) -> DesignBatch:
         """Designs from the thesis's vectors ``x = [l0, θ2, θ3, w_II, a_II]`` (n, 5) (m, rad).
 
         Vectorized: everything but those five comes from `base`; ``a_I = w_II + a_II`` (5.6),
         l2, l3 from (5.8–5.9) at the reference pose ``(l0/2, 0, Z_P, 0)``.  Vectors giving
-        l2 or l3 ≤ 0 are kept, invalid, with the reason.
+        l2 or l3 ≤ 0 are kept, invalid, with the reason.  base_batch: `base` as a batch of
+        one, when the caller already has it (saves parsing it again).
         """
-        one = cls.from_designs(base)
+        one = base_batch if base_batch is not None else cls.from_designs(base)
         if any(c.matrix.any() for c in one.constructions):
             raise ValueError("matrix sections are fixed to their member length: the link lengths cannot vary")
         x = np.atleast_2d(np.asarray(x, dtype=float))

@@ -59,6 +59,7 @@ class DesignSpace:
                 self.names += [f"{joint}.{n}" for n in enc.names()]
                 self.integer += [v["type"] != "real" for v in enc.variables()]
                 self.encodings.append(enc)
+        self.base_batch = DesignBatch.from_designs(self.base)
         self.xl = np.array(lo, dtype=float)
         self.xu = np.array(hi, dtype=float)
         self.integer = np.array(self.integer, dtype=bool)
@@ -78,7 +79,7 @@ class DesignSpace:
         in x, reason per row of x ('' for usable))."""
         x = np.atleast_2d(np.asarray(x, dtype=float))
         if not self.encodings:
-            batch = DesignBatch.from_thesis_vectors(x[:, :5], self.base)
+            batch = DesignBatch.from_thesis_vectors(x[:, :5], self.base, base_batch=self.base_batch)
             return batch, np.arange(len(x)), np.asarray(batch.reason, dtype=object)
         designs, index = [], []
         reason = np.full(len(x), "", dtype=object)

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from model import evaluate_stiffness
+from model.evaluate import postures
 from model.constructions import joint_masses
 from model.dynamics import natural_frequencies
 from model.workspace import workspace_volume
@@ -67,18 +68,20 @@ def _reduce(values, ok, mode):
 def raw_values(spec: RunSpec, batch) -> dict:
     """Natural objective values and constraint quantities of a DesignBatch (all usable)."""
     n = len(batch)
-    need_cycle = spec.constraints.cycle_reachable or any(o.mode != "pose" for o in spec.objectives)
+    cycle_kappa = any(o.mode != "pose" and o.name.startswith("kappa") for o in spec.objectives)
     samples = spec.evaluation.samples
     out = {}
     pose = evaluate_stiffness(batch)
     out["pose_ok"] = pose.ok[:, 0]
     out["kappa_t_pose"], out["kappa_r_pose"] = pose.kappa_t[:, 0], pose.kappa_r[:, 0]
-    cyc = evaluate_stiffness(batch, cycle=samples) if need_cycle else None
-    if cyc is not None:
+    if cycle_kappa:
+        cyc = evaluate_stiffness(batch, cycle=samples)
         out["cycle_ok_fraction"] = cyc.ok.mean(axis=-1)
         for m in ("cycle_min", "cycle_mean"):
             out[f"kappa_t_{m}"] = _reduce(cyc.kappa_t, cyc.ok, m)
             out[f"kappa_r_{m}"] = _reduce(cyc.kappa_r, cyc.ok, m)
+    elif spec.constraints.cycle_reachable:  # reachability needs the kinematics only
+        out["cycle_ok_fraction"] = postures(batch, cycle=samples).ok.mean(axis=-1)
     modes = {o.mode for o in spec.objectives if o.name == "frequency"}
     if spec.constraints.frequency_min_hz is not None:
         modes.add("pose")

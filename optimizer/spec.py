@@ -114,7 +114,7 @@ class EvaluationSpec(_M):
     depend on where a chunk ran); dask_scheduler: an address to evaluate on a cluster."""
 
     samples: Annotated[int, Field(ge=2, le=10_000)] = 32
-    chunk: Annotated[int, Field(ge=1)] = 64
+    chunk: Annotated[int, Field(ge=1)] = 256
     dask_scheduler: str | None = None
 
 

@@ -194,3 +194,24 @@ def test_cli_optimize_bad_specs(tmp_path, capsys, extra, msg):
     assert main(["optimize", str(spec), "--out", str(tmp_path / "o"), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and msg in err[0]
+
+
+def test_every_objective_and_the_frequency_constraint():
+    spec = resolve_spec({
+        "objectives": [{"name": "kappa_t", "mode": "cycle_mean"}, {"name": "frequency", "mode": "cycle_min"},
+                       {"name": "workspace"}, {"name": "mass"}],
+        "constraints": {"frequency_min_hz": 10.0},
+        "algorithm": {"population": 8, "generations": 2, "seed": 4},
+        "evaluation": {"samples": 17},
+    })
+    res = OptimizationRun(spec).run()
+    rows = res.rows()
+    assert rows and {"kappa_t_cycle_mean", "frequency_cycle_min", "workspace", "mass"} <= set(rows[0])
+    from model.dynamics import natural_frequencies
+
+    r = rows[0]
+    d = design_from_thesis_vector([r["l0"], np.radians(r["theta2_deg"]), np.radians(r["theta3_deg"]),
+                                   r["w_II"], r["a_II"]])
+    f = natural_frequencies(d, cycle=17).frequencies_hz[0, :, 0]
+    assert np.isclose(r["frequency_cycle_min"], f.min(), rtol=1e-9)
+    assert len(res.hypervolume_reference) == 4 and res.hypervolume_reference[3] == 2.0

@@ -1,0 +1,59 @@
+"""Optimiser overhead and speed (issue 5's benchmark).
+
+    python benchmarks/bench_optimizer.py [--generations G]
+
+One core.  The thesis's run (population 100, SBX 0.8, mutation 0.05) against pymoo's
+NSGA-II on ZDT1 with the same population, operators and generations, in this process
+(goal: ratio ≤ 1.5); and a cycle-mode run (κ_t, κ_r worst case over 32 cycle samples,
+population 100, 200 generations; goal ≤ 60 s).
+"""
+
+from __future__ import annotations
+
+import os
+
+for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_v] = "1"
+
+import argparse  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+
+from pymoo.algorithms.moo.nsga2 import NSGA2  # noqa: E402
+from pymoo.operators.crossover.sbx import SBX  # noqa: E402
+from pymoo.operators.mutation.pm import PM  # noqa: E402
+from pymoo.optimize import minimize  # noqa: E402
+from pymoo.problems import get_problem  # noqa: E402
+
+from optimizer import OptimizationRun, resolve_spec  # noqa: E402
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--generations", type=int, default=1000, help="thesis-run generations (default 1000)")
+    ap.add_argument("--cycle-generations", type=int, default=200)
+    args = ap.parse_args()
+    g = args.generations
+    t0 = time.perf_counter()
+    algo = NSGA2(pop_size=100, crossover=SBX(prob=0.8, eta=15), mutation=PM(prob=1.0, prob_var=0.05, eta=20),
+                 eliminate_duplicates=True)
+    minimize(get_problem("zdt1"), algo, ("n_gen", g), seed=1, verbose=False)
+    zdt = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    spec = resolve_spec({"preset": "thesis", "algorithm": {"generations": g}})
+    res = OptimizationRun(spec).run()
+    ours = time.perf_counter() - t0
+    print(f"pymoo NSGA-II on ZDT1, population 100, {g} generations : {zdt:7.2f} s")
+    print(f"thesis run (population 100, {g} generations)          : {ours:7.2f} s   ratio {ours / zdt:.2f} "
+          f"(goal ≤ 1.5); front {len(res.rows())} designs")
+    t0 = time.perf_counter()
+    spec = resolve_spec({"preset": "thesis-cycle", "algorithm": {"generations": args.cycle_generations}})
+    OptimizationRun(spec).run()
+    cyc = time.perf_counter() - t0
+    print(f"cycle-mode run (32 samples, population 100, {args.cycle_generations} generations): {cyc:7.2f} s "
+          f"(goal ≤ 60 s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
