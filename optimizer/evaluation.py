@@ -19,9 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from model import evaluate_stiffness
-from model.evaluate import postures
 from model.constructions import joint_masses
 from model.dynamics import natural_frequencies
+from model.evaluate import postures
 from model.workspace import workspace_volume
 
 from .design_space import DesignSpace
