@@ -6,6 +6,9 @@
     smg frequencies DESIGN.json --pose x,y,z,phi [--lumped] [--json]
     smg analyze DESIGN.json --out DIR [--samples N] [--json]
     smg optimize SPEC.json|--thesis --out DIR [--population N] [--generations N] [--seed N] [--resume CKPT]
+    smg serve [--db URL] [--workers N] [--port P] [--lease-seconds S]
+    smg worker --db URL
+    smg submit SPEC.json --server URL;  smg status RUN --server URL;  smg download RUN --format csv|json
 
 DESIGN is a path to a design in the interchange format (MODEL.md §10) or a preset name
 (``reference``).  Bad input exits with status 2 and one line per problem, naming the field.
@@ -16,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -313,6 +317,65 @@ def _read_json(ref: str, what: str):
         raise CliError(f"{ref}: invalid JSON at line {e.lineno} column {e.colno}: {e.msg}") from None
 
 
+def cmd_serve(args) -> int:
+    from .service_cli import serve
+
+    if args.workers < 0:
+        raise CliError(f"--workers: need 0 or more, got {args.workers}")
+    return serve(args.db, args.workers, args.host, args.port, args.lease_seconds)
+
+
+def cmd_worker(args) -> int:
+    import logging
+
+    from .worker import worker_loop
+
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    worker_loop(args.db, args.lease_seconds, exit_when_idle=args.exit_when_idle)
+    return 0
+
+
+def _client(args, method, path, body=None, raw=False):
+    from .service_cli import client_request
+
+    try:
+        status, payload = client_request(args.server, method, path, body, args.token, raw)
+    except ConnectionError as e:
+        raise CliError(str(e)) from None
+    if status >= 400:
+        err = payload.get("error", {}) if isinstance(payload, dict) else {}
+        raise CliError(f"server answered {status}: {err.get('message', payload)}")
+    return payload
+
+
+def cmd_submit(args) -> int:
+    data = _read_json(args.spec, "SPEC")
+    out = _client(args, "POST", "/runs", data)
+    print(json.dumps(out) if args.json else f"queued run {out['id']} ({args.server.rstrip('/')}{out['url']})")
+    return 0
+
+
+def cmd_status(args) -> int:
+    out = _client(args, "GET", f"/runs/{args.run}")
+    if args.json:
+        print(json.dumps(out, indent=1))
+    else:
+        hv = out.get("hypervolume")
+        print(f"run {out['id']} ({out['name']}): {out['status']}, generation {out['generation']}/{out['generations']}, "
+              f"{out['evaluations']} evaluations, hypervolume {hv if hv is None else f'{hv:.6g}'}"
+              + (f"; error: {out['error']}" if out.get("error") else ""))
+    return 0
+
+
+def cmd_download(args) -> int:
+    payload = _client(args, "GET", f"/runs/{args.run}/front?format={args.format}", raw=True)
+    if args.output:
+        Path(args.output).write_bytes(payload)
+    else:
+        sys.stdout.write(payload.decode())
+    return 0
+
+
 def cmd_stiffness(args) -> int:
     design = load_design(args.design)
     poses = [parse_pose(p) for p in (args.pose or [])]
@@ -372,6 +435,32 @@ def build_parser() -> argparse.ArgumentParser:
     op.add_argument("--max-evaluations", type=int, default=10_000_000, help="refuse larger runs")
     op.add_argument("--quiet", action="store_true", help="no progress bar")
     op.set_defaults(func=cmd_optimize)
+    sv = sub.add_parser("serve", help="the REST API, N worker processes and the reaper")
+    sv.add_argument("--db", help="SQLAlchemy URL (default: sqlite:///smg-runs.sqlite in this folder)")
+    sv.add_argument("--workers", type=int, default=1)
+    sv.add_argument("--host", default="127.0.0.1")
+    sv.add_argument("--port", type=int, default=8000)
+    sv.add_argument("--lease-seconds", type=float, default=30.0)
+    sv.set_defaults(func=cmd_serve)
+    wk = sub.add_parser("worker", help="a worker executing queued runs from the database")
+    wk.add_argument("--db", help="SQLAlchemy URL (default: sqlite:///smg-runs.sqlite)")
+    wk.add_argument("--lease-seconds", type=float, default=30.0)
+    wk.add_argument("--exit-when-idle", action="store_true", help="stop when the queue is empty")
+    wk.set_defaults(func=cmd_worker)
+    for name, helptext in (("submit", "queue a run spec on a server"), ("status", "a run's status"),
+                           ("download", "a run's Pareto front")):
+        c_ = sub.add_parser(name, help=helptext)
+        if name == "submit":
+            c_.add_argument("spec", help="run spec JSON")
+        else:
+            c_.add_argument("run", help="run id")
+        if name == "download":
+            c_.add_argument("--format", choices=("csv", "json"), default="csv")
+            c_.add_argument("--output", "-o", help="write to this file instead of standard output")
+        c_.add_argument("--server", default=os.environ.get("SMG_SERVER", "http://127.0.0.1:8000"))
+        c_.add_argument("--token", help="API token (default: $SMG_API_TOKEN)")
+        c_.add_argument("--json", action="store_true")
+        c_.set_defaults(func={"submit": cmd_submit, "status": cmd_status, "download": cmd_download}[name])
     c = sub.add_parser("constructions", help="the Π-joint construction presets: clamped stiffness and mass")
     c.add_argument("--design", help="base design (default: the reference design)")
     c.add_argument("--json", action="store_true", help="print JSON")
