@@ -345,9 +345,9 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
 
     @app.get("/", response_class=HTMLResponse, include_in_schema=False)
     def index():
-        from .web import INDEX_HTML
+        from .web import index_html
 
-        return HTMLResponse(INDEX_HTML)
+        return HTMLResponse(index_html())
 
     assert STATUSES
     return app
