@@ -209,8 +209,11 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
         return {"runs": [_view(i) for i in items], "total": total, "offset": offset, "limit": limit}
 
     @runs.get("/{run_id}")
-    def get_run(run_id: str, store_: StoreDep):
-        """Status, generation, evaluations, hypervolume, timestamps, error."""
+    async def get_run(run_id: str, store_: StoreDep):
+        """Status, generation, evaluations, hypervolume, timestamps, error.
+
+        Answered on the event loop: a one-row read (SQLite in WAL mode never waits for the
+        writers), cheaper than a hop to the thread pool under many concurrent clients."""
         return _view(_found(store_, run_id))
 
     @runs.post("/{run_id}/cancel", dependencies=[Depends(require_token)])

@@ -331,7 +331,7 @@ def cmd_worker(args) -> int:
     from .worker import worker_loop
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
-    worker_loop(args.db, args.lease_seconds, exit_when_idle=args.exit_when_idle)
+    worker_loop(args.db, args.lease_seconds, exit_when_idle=args.exit_when_idle, nice=args.nice)
     return 0
 
 
@@ -446,6 +446,7 @@ def build_parser() -> argparse.ArgumentParser:
     wk.add_argument("--db", help="SQLAlchemy URL (default: sqlite:///smg-runs.sqlite)")
     wk.add_argument("--lease-seconds", type=float, default=30.0)
     wk.add_argument("--exit-when-idle", action="store_true", help="stop when the queue is empty")
+    wk.add_argument("--nice", type=int, default=10, help="lower the worker's scheduling priority (default 10)")
     wk.set_defaults(func=cmd_worker)
     for name, helptext in (("submit", "queue a run spec on a server"), ("status", "a run's status"),
                            ("download", "a run's Pareto front")):

@@ -89,8 +89,17 @@ def work_once(store: RunStore, worker: str, lease_seconds: float) -> str | None:
 
 
 def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_seconds: float = 0.5,
-                max_runs: int | None = None, exit_when_idle: bool = False) -> int:
-    """Work until SIGTERM/SIGINT (or `max_runs` runs, or an empty queue with exit_when_idle)."""
+                max_runs: int | None = None, exit_when_idle: bool = False, nice: int = 10) -> int:
+    """Work until SIGTERM/SIGINT (or `max_runs` runs, or an empty queue with exit_when_idle).
+
+    nice: the worker lowers its own scheduling priority by this much, so that an API
+    process on the same machine keeps answering while the workers compute.
+    """
+    if nice:
+        try:
+            os.nice(nice)
+        except (AttributeError, OSError):
+            pass
     store = open_store(db_url)
     me = worker_id()
     stopping = threading.Event()

@@ -1,0 +1,43 @@
+"""Helpers of the service tests: tiny run specs, a served API in a subprocess, waiting."""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+
+TINY = {"preset": "thesis", "algorithm": {"population": 8, "generations": 3, "seed": 1}, "checkpoint_every": 1}
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_until(predicate, timeout: float, interval: float = 0.1, what: str = "condition"):
+    t_end = time.monotonic() + timeout
+    while time.monotonic() < t_end:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(interval)
+    raise TimeoutError(f"timed out after {timeout} s waiting for {what}")
+
+
+def smg(*args, env=None, **kw) -> subprocess.Popen:
+    """`smg ARGS` as a subprocess of this interpreter's environment."""
+    e = dict(os.environ)
+    e.update(env or {})
+    return subprocess.Popen([sys.executable, "-m", "app.cli", *args], env=e, **kw)
+
+
+def http_ok(url: str) -> bool:
+    try:
+        with urllib.request.urlopen(url, timeout=2) as r:
+            return r.status == 200
+    except OSError:
+        return False
