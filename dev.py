@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The project's two commands; needs only Python ≥ 3.11 with pip (no make).
 
-    python3 dev.py run    # install into .venv and run the service (for now: the evaluator demo)
+    python3 dev.py run    # install into .venv and run the service (API + 1 worker, SQLite file smg-runs.sqlite)
     python3 dev.py test   # install with test extras into .venv-test, lint, run the whole test suite
 
 Each command creates its own virtual environment on first use and reinstalls the
@@ -33,7 +33,8 @@ def _venv(name: str, extras: str = "") -> Path:
 
 def run(args: list[str]) -> int:
     bindir = _venv(".venv")
-    cmd = [str(bindir / "smg"), "stiffness", "reference", "--cycle", "9"] if not args else [str(bindir / "smg"), *args]
+    cmd = [str(bindir / "smg"), *(args or ["serve", "--workers", "1", "--port", "8000"])]
+    print("serving on http://127.0.0.1:8000/ (Ctrl-C stops)" if not args else "", flush=True)
     return subprocess.call(cmd)
 
 

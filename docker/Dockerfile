@@ -1,5 +1,5 @@
-# smg-design image: the same install step CI proves (pip install of the project).
-# Build from the repository root:  docker build -f docker/Dockerfile -t smg-design .
+# smg-design image: the same install step CI proves (pip install of the project), non-root.
+# Build from the repository root:   docker build -f docker/Dockerfile -t smg-design .
 # No Docker engine runs on the development machines: this file is not built in CI.
 FROM python:3.11-slim
 
@@ -9,10 +9,11 @@ COPY pyproject.toml README.md ./
 COPY model ./model
 COPY optimizer ./optimizer
 COPY app ./app
-RUN pip install --no-cache-dir .
+RUN pip install --no-cache-dir ".[dask]" "psycopg[binary]>=3.1"
 
 USER smg
 WORKDIR /home/smg
-# For now the "service" is the evaluator (the REST service arrives with a later issue).
+EXPOSE 8000
 ENTRYPOINT ["smg"]
-CMD ["stiffness", "reference", "--cycle", "9"]
+# The API with no local worker; workers run as their own containers (see compose.yml).
+CMD ["serve", "--host", "0.0.0.0", "--port", "8000", "--workers", "0"]
