@@ -10,7 +10,6 @@ import tempfile
 import time
 
 import pytest
-
 from service_helpers import free_port
 
 

@@ -4,6 +4,7 @@ import subprocess
 import threading
 
 from fastapi.testclient import TestClient
+from service_helpers import TINY, smg
 from sqlalchemy import text
 
 from app.api import Settings, create_app
@@ -11,7 +12,6 @@ from app.storage import open_store
 from app.storage.store import SQLStore
 from app.worker import work_once, worker_id
 from optimizer import resolve_spec
-from service_helpers import TINY, smg
 
 
 def _reset(url):

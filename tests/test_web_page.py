@@ -8,11 +8,11 @@ import subprocess
 import tempfile
 
 import pytest
+from service_helpers import free_port, http_ok, smg, wait_until
 
 from app.storage import open_store
 from app.worker import work_once, worker_id
 from optimizer import resolve_spec
-from service_helpers import free_port, http_ok, smg, wait_until
 
 CHROMIUM, DRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
 
