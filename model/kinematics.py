@@ -97,8 +97,9 @@ def inverse_kinematics(g: GeometryArrays, pose) -> tuple[np.ndarray, np.ndarray]
     l3 = np.asarray(g.l3)[..., None]
     r = rho - l1 - w
     v = a_pts[..., 2] - np.asarray(g.a1)[..., None]
-    c = (r**2 + v**2 - l2**2 - l3**2) / (2 * l2 * l3)
-    reachable = (np.abs(c) < 1.0 - 1e-12) & (rho > 1e-12)
+    with np.errstate(over="ignore", invalid="ignore"):  # absurdly far poses: c = inf, unreachable
+        c = (r**2 + v**2 - l2**2 - l3**2) / (2 * l2 * l3)
+    reachable = np.isfinite(c) & (np.abs(c) < 1.0 - 1e-12) & (rho > 1e-12)
     with np.errstate(invalid="ignore"):
         big_d = np.arccos(np.where(reachable, c, np.nan))
     theta2 = np.arctan2(v, r) + np.arctan2(l3 * np.sin(big_d), l2 + l3 * np.cos(big_d))

@@ -128,3 +128,68 @@ def test_get_run_stays_fast_while_two_workers_compute(tmp_path):
             server.wait(20)
         except subprocess.TimeoutExpired:
             server.kill()
+
+
+def _children(pid: int) -> set[int]:
+    out = set()
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as fh:
+                    fields = fh.read().rsplit(")", 1)[1].split()
+                if int(fields[1]) == pid:
+                    out.add(int(entry))
+            except OSError:
+                continue
+    return out
+
+
+def test_serve_restarts_a_dead_worker_and_the_client_commands_work(tmp_path):
+    url = f"sqlite:///{tmp_path / 'runs.sqlite'}"
+    port = free_port()
+    server = smg("serve", "--db", url, "--workers", "1", "--port", str(port), "--lease-seconds", "5",
+                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp_path)
+    base = f"http://127.0.0.1:{port}"
+    try:
+        wait_until(lambda: http_ok(base + "/health"), 60, what="the server")
+
+        def worker_children():  # the spawned worker processes (not multiprocessing's resource tracker)
+            kids = set()
+            for k in _children(server.pid):
+                with open(f"/proc/{k}/cmdline", "rb") as fh:
+                    if b"spawn_main" in fh.read():
+                        kids.add(k)
+            return kids
+
+        first = wait_until(worker_children, 30, what="a worker process")
+        os.kill(next(iter(first)), signal.SIGKILL)
+        wait_until(lambda: worker_children() and not (worker_children() & first), 30, what="a restarted worker")
+        spec = tmp_path / "spec.json"
+        spec.write_text(json.dumps({"preset": "thesis", "algorithm": {"population": 8, "generations": 3, "seed": 1}}))
+        out = subprocess.run([*_cli(), "submit", str(spec), "--server", base, "--json"], capture_output=True,
+                             text=True, check=True)
+        run_id = json.loads(out.stdout)["id"]
+
+        def done():
+            r = subprocess.run([*_cli(), "status", run_id, "--server", base, "--json"], capture_output=True,
+                               text=True, check=True)
+            return json.loads(r.stdout)["status"] == "succeeded"
+
+        wait_until(done, 120, interval=0.5, what="the run on the restarted worker")
+        csv_text = subprocess.run([*_cli(), "download", run_id, "--format", "csv", "--server", base],
+                                  capture_output=True, text=True, check=True).stdout
+        assert csv_text.startswith("l0,") and len(csv_text.splitlines()) >= 2
+        bad = subprocess.run([*_cli(), "status", "no-such-run", "--server", base], capture_output=True, text=True)
+        assert bad.returncode == 2 and "404" in bad.stderr
+    finally:
+        server.send_signal(signal.SIGTERM)
+        try:
+            server.wait(20)
+        except subprocess.TimeoutExpired:
+            server.kill()
+
+
+def _cli():
+    import sys
+
+    return [sys.executable, "-m", "app.cli"]
