@@ -22,7 +22,7 @@ import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-from bench_stiffness import random_vectors, timed  # noqa: E402
+from bench_stiffness import RateTable, random_vectors, timed  # noqa: E402
 
 from model import DesignBatch, cycle_poses, evaluate_stiffness, preset  # noqa: E402
 from model.dynamics import natural_frequencies  # noqa: E402
@@ -59,15 +59,8 @@ def main() -> int:
         print(f"baseline  OpenSees modal analysis per pose      : {fe_rate:10,.0f} design-poses/s "
               f"({1e3 / fe_rate:.1f} ms each)")
     print()
-    head = f"{'batch':>7} {'shape':<24} {'design-poses/s':>15} {'µs each':>9} {'× loop':>8} {'× FE':>8}"
-    print(head)
-    print("-" * len(head))
+    row = RateTable(loop_rate, fe_rate, 24).row
     rng = np.random.default_rng(1)
-
-    def row(n, label, dt):
-        rate = n / dt
-        fe_ratio = f"{rate / fe_rate:8.0f}" if fe_rate else f"{'-':>8}"
-        print(f"{n:7d} {label:<24} {rate:15,.0f} {1e6 * dt / n:9.2f} {rate / loop_rate:8.1f} {fe_ratio}")
 
     for n in (1, 100, 10_000):
         p = cycle_poses(one.reference_pose[0], 2.0, n) if n > 1 else one.reference_pose

@@ -44,6 +44,21 @@ def timed(fn, min_time=0.5, max_reps=1000, rounds=3):
     return best
 
 
+class RateTable:
+    """Prints rows of design-poses/s with ratios to a Python-loop and an FE baseline."""
+
+    def __init__(self, loop_rate: float, fe_rate: float | None, shape_width: int = 28):
+        self.loop_rate, self.fe_rate, self.w = loop_rate, fe_rate, shape_width
+        head = f"{'batch':>7} {'shape':<{self.w}} {'design-poses/s':>15} {'µs each':>9} {'× loop':>8} {'× FE':>8}"
+        print(head)
+        print("-" * len(head))
+
+    def row(self, n: int, label: str, dt: float) -> None:
+        rate = n / dt
+        fe_ratio = f"{rate / self.fe_rate:8.0f}" if self.fe_rate else f"{'-':>8}"
+        print(f"{n:7d} {label:<{self.w}} {rate:15,.0f} {1e6 * dt / n:9.2f} {rate / self.loop_rate:8.1f} {fe_ratio}")
+
+
 def random_vectors(n, rng):
     return np.column_stack(
         [rng.uniform(0.5, 0.7, n), np.radians(rng.uniform(90, 120, n)), np.radians(rng.uniform(20, 70, n)),
@@ -88,14 +103,7 @@ def main() -> int:
         print(f"baseline  OpenSees frame model per design-pose : {fe_rate:12,.0f} design-poses/s "
               f"({1e3 / fe_rate:.2f} ms each)")
     print()
-    head = f"{'batch':>7} {'shape':<28} {'design-poses/s':>15} {'µs each':>9} {'× loop':>8} {'× FE':>8}"
-    print(head)
-    print("-" * len(head))
-
-    def row(n, label, dt):
-        rate = n / dt
-        fe_ratio = f"{rate / fe_rate:8.0f}" if fe_rate else f"{'-':>8}"
-        print(f"{n:7d} {label:<28} {rate:15,.0f} {1e6 * dt / n:9.2f} {rate / loop_rate:8.1f} {fe_ratio}")
+    row = RateTable(loop_rate, fe_rate).row
 
     for n in (1, 100, 10_000):
         poses = cycle_poses(one.reference_pose[0], 2.0, n) if n > 1 else one.reference_pose

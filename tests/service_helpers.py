@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -41,3 +43,21 @@ def http_ok(url: str) -> bool:
             return r.status == 200
     except OSError:
         return False
+
+
+@contextlib.contextmanager
+def served(url: str, workers: int, cwd, lease_seconds: float = 10.0):
+    """`smg serve` on a free port for the duration of the block: yields (base URL, process)."""
+    port = free_port()
+    proc = smg("serve", "--db", url, "--workers", str(workers), "--port", str(port), "--lease-seconds",
+               str(lease_seconds), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=cwd)
+    base = f"http://127.0.0.1:{port}"
+    try:
+        wait_until(lambda: http_ok(base + "/health"), 60, what="the server")
+        yield base, proc
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(20)
+        except subprocess.TimeoutExpired:
+            proc.kill()

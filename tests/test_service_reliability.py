@@ -9,7 +9,7 @@ import time
 import urllib.request
 
 import numpy as np
-from service_helpers import free_port, http_ok, smg, wait_until
+from service_helpers import served, smg, wait_until
 
 from app.storage import open_store
 from optimizer import OptimizationRun, resolve_spec
@@ -77,12 +77,7 @@ def test_four_workers_twenty_runs_on_one_sqlite_file(tmp_path):
 def test_get_run_stays_fast_while_two_workers_compute(tmp_path):
     """p99 latency of GET /runs/{id} under 20 concurrent clients, two workers busy (goal < 100 ms)."""
     url = f"sqlite:///{tmp_path / 'runs.sqlite'}"
-    port = free_port()
-    server = smg("serve", "--db", url, "--workers", "2", "--port", str(port), "--lease-seconds", "10",
-                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp_path)
-    base = f"http://127.0.0.1:{port}"
-    try:
-        wait_until(lambda: http_ok(base + "/health"), 60, what="the server")
+    with served(url, 2, tmp_path) as (base, _server):
         spec = json.dumps({"preset": "thesis", "algorithm": {"population": 40, "generations": 400, "seed": 1}})
         ids = []
         for _ in range(2):
@@ -122,12 +117,6 @@ def test_get_run_stays_fast_while_two_workers_compute(tmp_path):
         assert p99 < 1.0  # the goal is 100 ms; this bound only catches a server that blocks
         with urllib.request.urlopen(f"{base}/runs/{ids[0]}", timeout=5) as r:
             assert json.loads(r.read())["generation"] > 0
-    finally:
-        server.send_signal(signal.SIGTERM)
-        try:
-            server.wait(20)
-        except subprocess.TimeoutExpired:
-            server.kill()
 
 
 def _children(pid: int) -> set[int]:
@@ -146,12 +135,7 @@ def _children(pid: int) -> set[int]:
 
 def test_serve_restarts_a_dead_worker_and_the_client_commands_work(tmp_path):
     url = f"sqlite:///{tmp_path / 'runs.sqlite'}"
-    port = free_port()
-    server = smg("serve", "--db", url, "--workers", "1", "--port", str(port), "--lease-seconds", "5",
-                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=tmp_path)
-    base = f"http://127.0.0.1:{port}"
-    try:
-        wait_until(lambda: http_ok(base + "/health"), 60, what="the server")
+    with served(url, 1, tmp_path, lease_seconds=5) as (base, server):
 
         def worker_children():  # the spawned worker processes (not multiprocessing's resource tracker)
             kids = set()
@@ -181,12 +165,6 @@ def test_serve_restarts_a_dead_worker_and_the_client_commands_work(tmp_path):
         assert csv_text.startswith("l0,") and len(csv_text.splitlines()) >= 2
         bad = subprocess.run([*_cli(), "status", "no-such-run", "--server", base], capture_output=True, text=True)
         assert bad.returncode == 2 and "404" in bad.stderr
-    finally:
-        server.send_signal(signal.SIGTERM)
-        try:
-            server.wait(20)
-        except subprocess.TimeoutExpired:
-            server.kill()
 
 
 def _cli():

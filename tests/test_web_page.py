@@ -3,12 +3,11 @@
 import json
 import os
 import shutil
-import signal
 import subprocess
 import tempfile
 
 import pytest
-from service_helpers import free_port, http_ok, smg, wait_until
+from service_helpers import served, wait_until
 
 from app.storage import open_store
 from app.worker import work_once, worker_id
@@ -36,16 +35,8 @@ def server_with_a_run(tmp_path):
     run = store.create_run(spec.model_dump(mode="json"), "browser-test", 4)
     assert work_once(store, worker_id(), 10.0) == "succeeded"
     queued = store.create_run(spec.model_dump(mode="json"), "waiting", 4)
-    port = free_port()
-    proc = smg("serve", "--db", url, "--workers", "0", "--port", str(port), cwd=tmp_path,
-               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    base = f"http://127.0.0.1:{port}"
-    try:
-        wait_until(lambda: http_ok(base + "/health"), 60, what="the server")
+    with served(url, 0, tmp_path) as (base, _proc):
         yield base, run.id, queued.id, store
-    finally:
-        proc.send_signal(signal.SIGTERM)
-        proc.wait(20)
 
 
 def test_page_lists_runs_shows_and_downloads_designs(browser_binaries, server_with_a_run, tmp_path):
