@@ -11,6 +11,7 @@ import json
 import logging
 import multiprocessing as mp
 import os
+import signal
 import sys
 import threading
 import time
@@ -60,17 +61,26 @@ def serve(db_url: str | None, workers: int, host: str, port: int, lease_seconds:
 
     sup = threading.Thread(target=supervise, daemon=True)
     sup.start()
+
+    def _exit(signum, _frame):  # uvicorn restores this handler and re-raises the signal on shutdown
+        raise SystemExit(128 + signum)
+
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, _exit)
     try:
         uvicorn.run(create_app(settings, store), host=host, port=port, log_level="info")
     finally:
         stop.set()
         sup.join(timeout=5)
-        for p in procs:
+        for p in procs:  # workers stop between two generations and hand their runs back
             if p is not None and p.is_alive():
                 p.terminate()
         for p in procs:
             if p is not None:
-                p.join(timeout=10)
+                p.join(timeout=15)
+                if p.is_alive():
+                    p.kill()
+                    p.join(timeout=5)
     return 0
 
 

@@ -39,8 +39,9 @@ def _front_rows(run: OptimizationRun) -> list[dict]:
     return [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in r.items()} for r in rows]
 
 
-def execute_claim(store: RunStore, claim, worker: str, lease_seconds: float) -> str:
-    """Run a claimed run to its end (or cancel, failure, lost lease); returns the outcome."""
+def execute_claim(store: RunStore, claim, worker: str, lease_seconds: float, should_stop=None) -> str:
+    """Run a claimed run to its end (or cancel, failure, lost lease, or `should_stop()`, when
+    the run goes back to the queue); returns the outcome."""
     run_id = claim.run.id
     stop = threading.Event()
     keep = {"ok": True}
@@ -59,6 +60,9 @@ def execute_claim(store: RunStore, claim, worker: str, lease_seconds: float) -> 
             run = OptimizationRun(RunSpec.model_validate(claim.spec))
         every = run.spec.checkpoint_every
         while not run.done:
+            if should_stop is not None and should_stop():
+                store.release(run_id, worker)
+                return "released"
             if not keep["ok"]:
                 info = store.get_run(run_id)
                 if info is not None and info.cancel_requested and info.worker == worker:
@@ -80,12 +84,12 @@ def execute_claim(store: RunStore, claim, worker: str, lease_seconds: float) -> 
         hb.join(timeout=5)
 
 
-def work_once(store: RunStore, worker: str, lease_seconds: float) -> str | None:
+def work_once(store: RunStore, worker: str, lease_seconds: float, should_stop=None) -> str | None:
     """Claim and execute one run; None when the queue is empty."""
     claim = store.claim(worker, lease_seconds)
     if claim is None:
         return None
-    return execute_claim(store, claim, worker, lease_seconds)
+    return execute_claim(store, claim, worker, lease_seconds, should_stop)
 
 
 def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_seconds: float = 0.5,
@@ -110,12 +114,14 @@ def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_sec
             pass
     done = 0
     while not stopping.is_set():
-        outcome = work_once(store, me, lease_seconds)
+        outcome = work_once(store, me, lease_seconds, stopping.is_set)
         if outcome is None:
             if exit_when_idle:
                 break
             stopping.wait(poll_seconds)
             continue
+        if outcome == "released":
+            break
         done += 1
         log.info("worker %s: run finished: %s", me, outcome)
         if max_runs is not None and done >= max_runs:

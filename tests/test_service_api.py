@@ -134,3 +134,22 @@ def test_schema_upgrade_keeps_an_existing_database(tmp_path):
         assert c.exec_driver_sql("select version_num from alembic_version").scalar() == "0001"
         assert c.exec_driver_sql("pragma journal_mode").scalar() == "wal"
     assert json.loads(json.dumps(again.spec(run.id)))["algorithm"]["population"] == 8
+
+
+def test_a_stopping_worker_hands_its_run_back(service):
+    client, store = service
+    spec = dict(TINY, algorithm={"population": 8, "generations": 6, "seed": 1}, checkpoint_every=1)
+    run_id = client.post("/runs", json=spec).json()["id"]
+    calls = {"n": 0}
+
+    def stop_after_two():
+        calls["n"] += 1
+        return calls["n"] > 2
+
+    assert work_once(store, "w1", 10.0, stop_after_two) == "released"
+    info = client.get(f"/runs/{run_id}").json()
+    assert info["status"] == "queued" and info["generation"] == 2
+    assert work_once(store, "w2", 10.0) == "succeeded"  # resumed from the checkpoint
+    hist = client.get(f"/runs/{run_id}/history").json()["history"]
+    local = OptimizationRun(resolve_spec(spec)).run()
+    assert [h["hypervolume"] for h in hist] == [h["hypervolume"] for h in local.history]

@@ -165,6 +165,9 @@ def test_serve_restarts_a_dead_worker_and_the_client_commands_work(tmp_path):
         assert csv_text.startswith("l0,") and len(csv_text.splitlines()) >= 2
         bad = subprocess.run([*_cli(), "status", "no-such-run", "--server", base], capture_output=True, text=True)
         assert bad.returncode == 2 and "404" in bad.stderr
+        kids = worker_children()
+    # stopping the server stops its workers too (between two generations)
+    wait_until(lambda: not any(os.path.exists(f"/proc/{k}") for k in kids), 30, what="the workers to exit")
 
 
 def _cli():

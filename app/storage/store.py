@@ -112,6 +112,9 @@ class RunStore(abc.ABC):
     def finish(self, run_id: str, worker: str, status: str, error: str | None = None) -> bool: ...
 
     @abc.abstractmethod
+    def release(self, run_id: str, worker: str) -> bool: ...
+
+    @abc.abstractmethod
     def reap(self) -> int: ...
 
     @abc.abstractmethod
@@ -294,6 +297,15 @@ class SQLStore(RunStore):
                 return False
             r.status, r.error, r.finished_at = status, error, now_utc()
             r.updated_at, r.lease_expires_at, r.cancel_requested = now_utc(), None, 0
+            return True
+
+    def release(self, run_id: str, worker: str) -> bool:
+        """A stopping worker hands its run back to the queue (it resumes from its checkpoint)."""
+        with self._write() as s, s.begin():
+            r = self._owned(s, run_id, worker)
+            if r is None:
+                return False
+            r.status, r.worker, r.lease_expires_at, r.updated_at = "queued", None, None, now_utc()
             return True
 
     def reap(self) -> int:
