@@ -153,3 +153,20 @@ def test_a_stopping_worker_hands_its_run_back(service):
     hist = client.get(f"/runs/{run_id}/history").json()["history"]
     local = OptimizationRun(resolve_spec(spec)).run()
     assert [h["hypervolume"] for h in hist] == [h["hypervolume"] for h in local.history]
+
+
+def test_a_run_that_cannot_execute_fails_with_its_reason(service):
+    """A base design with FE matrix sections has fixed member lengths: the thesis design space
+    cannot vary them.  The spec is valid, the run fails, and says why."""
+    from model import preset
+    from model.springs import beam_stiffness_local
+
+    client, store = service
+    design = preset().to_interchange()
+    k6 = beam_stiffness_local(0.3, 1e7, 1e3, 1e3, 1e3)[6:, 6:].tolist()
+    for m in design["distal"]["members"]:
+        m["section"] = {"kind": "matrix", "stiffness": k6, "length": 0.3, "mass_per_length": 0.3}
+    run_id = client.post("/runs", json=dict(TINY, base_design=design)).json()["id"]
+    assert work_once(store, worker_id(), 10.0) == "failed"
+    info = client.get(f"/runs/{run_id}").json()
+    assert info["status"] == "failed" and "matrix sections" in info["error"]
