@@ -93,6 +93,25 @@ class EvaluateRequest(BaseModel):
     model_config = {"json_schema_extra": {"examples": [{"preset": "reference", "poses": [[0.3, 0, 0.991, 0]]}]}}
 
 
+class _BodyLimit:
+    """Pure ASGI middleware: refuse a declared body over the limit with 413 before reading it."""
+
+    def __init__(self, app, limit: int):
+        self.app, self.limit = app, limit
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] == "http":
+            for name, value in scope.get("headers", ()):
+                if name == b"content-length":
+                    try:
+                        size = int(value)
+                    except ValueError:
+                        return await _error(400, "content-length: not a number", "content-length")(scope, receive, send)
+                    if size > self.limit:
+                        return await _error(413, f"request body over {self.limit} bytes")(scope, receive, send)
+        await self.app(scope, receive, send)
+
+
 def get_store(request: Request) -> RunStore:
     return request.app.state.store
 
@@ -140,17 +159,7 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
         loc = ".".join(str(p) for p in first.get("loc", ()) if p not in ("body", "query", "path"))
         return _error(422, f"{loc + ': ' if loc else ''}{first.get('msg')}", loc or None)
 
-    @app.middleware("http")
-    async def _limit_size(request: Request, call_next):
-        length = request.headers.get("content-length")
-        if length is not None:
-            try:
-                too_big = int(length) > settings.max_request_bytes
-            except ValueError:
-                return _error(400, "content-length: not a number", "content-length")
-            if too_big:
-                return _error(413, f"request body over {settings.max_request_bytes} bytes")
-        return await call_next(request)
+    app.add_middleware(_BodyLimit, limit=settings.max_request_bytes)
 
     async def body_json(request: Request) -> Any:
         raw = await request.body()
@@ -214,7 +223,7 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
 
         Answered on the event loop: a one-row read (SQLite in WAL mode never waits for the
         writers), cheaper than a hop to the thread pool under many concurrent clients."""
-        return _view(_found(store_, run_id))
+        return JSONResponse(_view(_found(store_, run_id)))
 
     @runs.post("/{run_id}/cancel", dependencies=[Depends(require_token)])
     def cancel_run(run_id: str, store_: StoreDep):

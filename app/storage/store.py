@@ -16,7 +16,8 @@ from __future__ import annotations
 
 import abc
 import uuid
-from dataclasses import asdict, dataclass
+from types import SimpleNamespace
+from dataclasses import dataclass
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
 
@@ -60,7 +61,7 @@ class RunInfo:
     cancel_requested: bool
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        return dict(self.__dict__)  # flat fields: no need for asdict's deep copy
 
 
 @dataclass
@@ -70,7 +71,11 @@ class Claim:
     checkpoint: bytes | None
 
 
-def _info(r: Run) -> RunInfo:
+_INFO_COLUMNS = ("id", "name", "status", "generation", "generations", "evaluations", "hypervolume", "created_at",
+                 "started_at", "finished_at", "updated_at", "error", "attempts", "worker", "cancel_requested")
+
+
+def _info(r) -> RunInfo:
     iso = lambda t: _aware(t).isoformat() if t is not None else None  # noqa: E731
     return RunInfo(r.id, r.name, r.status, r.generation, r.generations, r.evaluations, r.hypervolume,
                    iso(r.created_at), iso(r.started_at), iso(r.finished_at), iso(r.updated_at), r.error,
@@ -183,9 +188,10 @@ class SQLStore(RunStore):
         return _info(run)
 
     def get_run(self, run_id: str) -> RunInfo | None:
-        with self._read() as s:
-            r = s.get(Run, run_id)
-            return _info(r) if r is not None else None
+        # a Core select of the run's columns (no ORM identity map): the API's hottest read
+        with self.engine.connect() as c:
+            row = c.execute(select(*[getattr(Run, k) for k in _INFO_COLUMNS]).where(Run.id == run_id)).first()
+        return _info(SimpleNamespace(**dict(zip(_INFO_COLUMNS, row)))) if row is not None else None
 
     def spec(self, run_id: str) -> dict | None:
         with self._read() as s:
