@@ -16,10 +16,10 @@ from __future__ import annotations
 
 import abc
 import uuid
-from types import SimpleNamespace
 from dataclasses import dataclass
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
+from types import SimpleNamespace
 
 from sqlalchemy import and_, create_engine, delete, event, func, or_, select, update
 from sqlalchemy.orm import Session, sessionmaker
