@@ -77,6 +77,20 @@ def section_matrix(section) -> np.ndarray:
     return k
 
 
+def length_scaling(length) -> np.ndarray:
+    """The factors s_ij = d_i d_j with which an Euler–Bernoulli member's 12×12 at unit length
+    becomes the one at length L: ``K(L) = D K(1) D``, D = diag(d) per end with d = L^-1/2 for
+    the three rotations and the axial displacement and L^-3/2 for the two transverse
+    displacements (EA/L, GJ/L, 4EI/L, 6EI/L², 12EI/L³ all follow).  A Schur complement
+    commutes with such a diagonal congruence, so hinge condensation scales the same way.
+    length (...,) → (..., 12, 12).
+    """
+    length = np.asarray(length, dtype=float)[..., None]
+    r, t = length**-0.5, length**-1.5
+    d = np.concatenate([r, r, r, r, t, t, r, r, r, r, t, t], axis=-1)
+    return d[..., :, None] * d[..., None, :]
+
+
 @dataclass(frozen=True)
 class JointConstruction:
     """One Π-joint kind's construction for every design, members padded to M slots.
@@ -101,12 +115,16 @@ class JointConstruction:
     def take(self, idx) -> JointConstruction:
         return JointConstruction(*(np.asarray(getattr(self, f))[idx] for f in self.__dataclass_fields__))
 
-    def members(self, length) -> PiJointMembers:
-        """The members' 12×12s in the joint frame for member length L (nd,)."""
+    def members(self, length, unit=None) -> PiJointMembers:
+        """The members' 12×12s in the joint frame for member length L (nd,); unit: the same
+        construction's (1, M, 12, 12) at unit length, then scaled (`length_scaling`)."""
         length = np.asarray(length, dtype=float)
-        safe = np.where(self.active[..., None], self.props, 1.0)  # padding: finite, then zeroed
-        k_local = member_stiffness_local(length[:, None], *np.moveaxis(safe[..., :4], -1, 0))
-        k_local = np.where(self.matrix[..., None, None], self.k_matrix, k_local) * self.active[..., None, None]
+        if unit is not None:
+            k_local = length_scaling(length)[:, None] * unit
+        else:
+            safe = np.where(self.active[..., None], self.props, 1.0)  # padding: finite, then zeroed
+            k_local = member_stiffness_local(length[:, None], *np.moveaxis(safe[..., :4], -1, 0))
+            k_local = np.where(self.matrix[..., None, None], self.k_matrix, k_local) * self.active[..., None, None]
         return PiJointMembers(k_local, self.line, self.offset, self.active, self.spacing, length, self.passive)
 
     @classmethod
@@ -226,13 +244,14 @@ class DesignBatch:
         )
 
     @classmethod
-    def from_thesis_vectors(cls, x, base: SMGDesign, names=None, base_batch: DesignBatch | None = None) -> DesignBatch:
+    def from_thesis_vectors(cls, x, base: SMGDesign, names=None, base_batch: DesignBatch | None = None,
+                            unit=None) -> DesignBatch:
         """Designs from the thesis's vectors ``x = [l0, θ2, θ3, w_II, a_II]`` (n, 5) (m, rad).
 
         Vectorized: everything but those five comes from `base`; ``a_I = w_II + a_II`` (5.6),
         l2, l3 from (5.8–5.9) at the reference pose ``(l0/2, 0, Z_P, 0)``.  Vectors giving
         l2 or l3 ≤ 0 are kept, invalid, with the reason.  base_batch: `base` as a batch of
-        one, when the caller already has it (saves parsing it again).
+        one, and unit: its `unit_construction`, when the caller already has them.
         """
         one = base_batch if base_batch is not None else cls.from_designs(base)
         if any(c.matrix.any() for c in one.constructions):
@@ -264,14 +283,25 @@ class DesignBatch:
         ref = np.column_stack([g.l0 / 2, np.zeros(n), np.full(n, z_p), np.zeros(n)])
         cons = tuple(c.take(np.zeros(n, dtype=int)) for c in one.constructions)
         names = names or [f"{base.name}#{i}" for i in range(n)]
+        # one construction for all: the engine once at unit length, then the length scaling
+        unit = unit if unit is not None else one.unit_construction()
         return cls._build(list(names), g, full(bg.rotation_ratio), ref, cons, reason,
-                          one.bodies.take(np.zeros(n, dtype=int)))
+                          one.bodies.take(np.zeros(n, dtype=int)), unit)
 
     @classmethod
-    def _build(cls, names, g, rotation_ratio, ref, constructions, reason, bodies) -> DesignBatch:
-        """Members, hinge condensation, reference-pose kinematics and α for every design."""
-        members = tuple(c.members(length) for c, length in zip(constructions, (g.l2, g.l3)))
-        k_art = tuple(articulated_members(m) for m in members)
+    def _build(cls, names, g, rotation_ratio, ref, constructions, reason, bodies, unit=None) -> DesignBatch:
+        """Members, hinge condensation, reference-pose kinematics and α for every design.
+
+        unit: `unit_construction` of a construction shared by all designs, scaled to each
+        design's lengths (`length_scaling`) instead of assembled again.
+        """
+        lengths = (g.l2, g.l3)
+        if unit is None:
+            members = tuple(c.members(length) for c, length in zip(constructions, lengths))
+            k_art = tuple(articulated_members(m) for m in members)
+        else:
+            members = tuple(c.members(length, u[0]) for c, length, u in zip(constructions, lengths, unit))
+            k_art = tuple(length_scaling(np.asarray(length))[:, None] * u[1] for u, length in zip(unit, lengths))
         theta_ref, reach = inverse_kinematics(g, ref)
         reason = np.array(reason, dtype=object)
         for j, limb in enumerate(LIMBS):
@@ -287,6 +317,19 @@ class DesignBatch:
                 reason[flat[:, j, k] & (reason == "")] = msg
         return cls(names, g, np.asarray(rotation_ratio, dtype=float), np.asarray(ref, dtype=float), constructions,
                    members, k_art, alpha, theta_ref, reason == "", reason, bodies)
+
+    def unit_construction(self):
+        """Per Π-joint kind, the first design's (member 12×12s, articulated members), each
+        (1, M, 12, 12), at unit member length: what `length_scaling` scales.  Only for
+        Euler–Bernoulli members (no `matrix` sections)."""
+        out = []
+        for c in self.constructions:
+            c1 = c.take(np.zeros(1, dtype=int))
+            if c1.matrix.any():
+                raise ValueError("matrix sections are fixed to their member length: no length scaling")
+            m = c1.members(np.ones(1))
+            out.append((m.k_local, articulated_members(m)))
+        return tuple(out)
 
     def take(self, idx) -> DesignBatch:
         """The designs at integer indices `idx` (1-D)."""

@@ -36,6 +36,13 @@ def _encoding(joint: str, c) -> LayupEncoding:
     )
 
 
+def _unit_or_none(batch):
+    try:
+        return batch.unit_construction()
+    except ValueError:  # matrix sections: from_thesis_vectors reports it
+        return None
+
+
 @dataclass
 class DesignSpace:
     """Bounds, variable kinds and decoding of one design space."""
@@ -60,6 +67,7 @@ class DesignSpace:
                 self.integer += [v["type"] != "real" for v in enc.variables()]
                 self.encodings.append(enc)
         self.base_batch = DesignBatch.from_designs(self.base)
+        self.unit = None if s.kind != "thesis" else _unit_or_none(self.base_batch)
         self.xl = np.array(lo, dtype=float)
         self.xu = np.array(hi, dtype=float)
         self.integer = np.array(self.integer, dtype=bool)
@@ -79,7 +87,7 @@ class DesignSpace:
         in x, reason per row of x ('' for usable))."""
         x = np.atleast_2d(np.asarray(x, dtype=float))
         if not self.encodings:
-            batch = DesignBatch.from_thesis_vectors(x[:, :5], self.base, base_batch=self.base_batch)
+            batch = DesignBatch.from_thesis_vectors(x[:, :5], self.base, base_batch=self.base_batch, unit=self.unit)
             return batch, np.arange(len(x)), np.asarray(batch.reason, dtype=object)
         designs, index = [], []
         reason = np.full(len(x), "", dtype=object)

@@ -166,3 +166,17 @@ def test_vectorized_thesis_batch_equals_one_design_at_a_time():
     for i in (0, 2):
         one = evaluate_stiffness(design_from_thesis_vector(x[i], base))
         assert np.allclose(r.K[i, 0], one.K[0, 0], rtol=1e-12, atol=1e-9 * np.abs(one.K).max())
+
+
+def test_length_scaling_of_articulated_members_equals_the_engine():
+    """Euler–Bernoulli members scale exactly with length, hinge condensation included."""
+    from model.batch import JointConstruction, length_scaling
+    from model.pi_joint import articulated_members
+
+    for joint in ("proximal", "distal"):
+        c = JointConstruction.from_designs([preset()], joint)
+        unit = articulated_members(c.members(np.ones(1)))
+        for length in (0.17, 0.6329, 1.9):
+            direct = articulated_members(c.members(np.array([length])))
+            scaled = length_scaling(np.array([length]))[:, None] * unit
+            assert np.allclose(scaled, direct, rtol=1e-12, atol=1e-9 * np.abs(direct).max())
