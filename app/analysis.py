@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -23,26 +22,11 @@ from model.fourier import MOTIONS, cycle_harmonics, resonance_check
 from model.sensitivity import stiffness_sensitivity
 from model.test_cycle import cycle_profile, cycle_times
 
+from .files import json_safe, temporary_name
+
 __all__ = ["analyze", "write_analysis"]
 
 N_FREQ = 6
-
-
-def _clean(x):
-    """JSON-safe: NaN and inf become None, arrays lists."""
-    if isinstance(x, dict):
-        return {k: _clean(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_clean(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _clean(x.tolist())
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(x) else None
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, np.bool_):
-        return bool(x)
-    return x
 
 
 def analyze(design: SMGDesign, samples: int = 101) -> dict:
@@ -147,17 +131,16 @@ def write_analysis(design: SMGDesign, out: Path, samples: int = 101) -> dict:
     cols, rows, jcols, jrows = _histories(a)
     written = {}
 
-    def stage(name):
-        tmp = out / f".{name}.tmp"
-        written[name] = tmp
-        return tmp
+    def stage(name):  # everything under temporary names first, renamed together at the end
+        written[name] = temporary_name(out / name)
+        return written[name]
 
     _write_csv(stage("cycle.csv"), cols, rows)
     _write_csv(stage("joints.csv"), jcols, jrows)
     h = a["harmonics"]
     doc = {"summary": summary, "cycle": dict(zip(cols, rows.T.tolist())), "joints": dict(zip(jcols, jrows.T.tolist())),
            "harmonics": {m: h.amplitude[i, :64].tolist() for i, m in enumerate(MOTIONS)}}
-    stage("analysis.json").write_text(json.dumps(_clean(doc), indent=1), encoding="utf-8")
+    stage("analysis.json").write_text(json.dumps(json_safe(doc), indent=1), encoding="utf-8")
     for name, fig in plots.all_figures(a).items():
         fig.savefig(stage(name), dpi=110, format="png")
         plots.close(fig)

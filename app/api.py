@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import asyncio
 import csv
+import functools
 import io
 import json
-import math
 import os
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal
@@ -33,7 +33,7 @@ from model.design import PRESETS as DESIGN_PRESETS
 from optimizer import PRESETS as RUN_PRESETS
 from optimizer import resolve_spec
 
-from .storage.models import STATUSES
+from .files import json_safe
 from .storage.store import TERMINAL, RunStore, open_store
 
 __all__ = ["create_app", "Settings"]
@@ -67,16 +67,6 @@ class ApiError(Exception):
 
 def _error(status: int, message: str, field: str | None = None, headers=None) -> JSONResponse:
     return JSONResponse({"error": {"message": message, "field": field}}, status_code=status, headers=headers)
-
-
-def _clean(x):
-    if isinstance(x, dict):
-        return {k: _clean(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_clean(v) for v in x]
-    if isinstance(x, float):
-        return x if math.isfinite(x) else None
-    return x
 
 
 class EvaluateRequest(BaseModel):
@@ -182,7 +172,7 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
         d = info.to_dict()
         d["progress"] = info.generation / info.generations if info.generations else 0.0
         d["url"] = f"/runs/{info.id}"
-        return _clean(d)
+        return json_safe(d)
 
     @runs.post("", status_code=201, dependencies=[Depends(require_token)],
                openapi_extra={"requestBody": {"content": {"application/json": {
@@ -244,7 +234,7 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
         info = _found(store_, run_id)
         rows = store_.front(run_id)
         if format == "json":
-            return {"run": info.id, "status": info.status, "generation": info.generation, "front": _clean(rows)}
+            return {"run": info.id, "status": info.status, "generation": info.generation, "front": json_safe(rows)}
         cols = []
         for r in rows:
             cols += [c for c in r if c not in cols]
@@ -260,7 +250,7 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
     def get_history(run_id: str, store_: StoreDep):
         """Per generation: evaluations, hypervolume, non-dominated count, best of each objective."""
         _found(store_, run_id)
-        return {"run": run_id, "history": _clean(store_.history(run_id))}
+        return {"run": run_id, "history": json_safe(store_.history(run_id))}
 
     @runs.get("/{run_id}/pareto.png", response_class=Response,
               responses={200: {"content": {"image/png": {}}}})
@@ -268,7 +258,9 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
         """κ_t against κ_r of the current front, SII as colour, the reference design marked."""
         _found(store_, run_id)
         rows = store_.front(run_id)
-        png = await anyio.to_thread.run_sync(lambda: _pareto_png(rows))
+        from .plots import pareto_png  # matplotlib only when a plot is asked for
+
+        png = await anyio.to_thread.run_sync(lambda: pareto_png(rows, _reference_kappas()))
         return Response(png, media_type="image/png")
 
     @runs.get("/{run_id}/events", response_class=StreamingResponse,
@@ -341,7 +333,7 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
                 "kappa_r": float(res.kappa_r[0, i]) if ok else None,
                 "frequencies_hz": freq.frequencies_hz[0, i].tolist() if (freq is not None and ok) else None,
             })
-        return {"design": design.name, "results": _clean(out)}
+        return {"design": design.name, "results": json_safe(out)}
 
     @app.get("/presets", tags=["presets"])
     def presets():
@@ -361,30 +353,11 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
 
         return HTMLResponse(index_html())
 
-    assert STATUSES
     return app
 
 
-def _pareto_png(rows: list[dict]) -> bytes:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 5))
-    pts = [r for r in rows if r.get("kappa_t_pose") is not None and r.get("kappa_r_pose") is not None]
-    if pts:
-        sc = ax.scatter([r["kappa_t_pose"] for r in pts], [r["kappa_r_pose"] for r in pts],
-                        c=[r.get("sii") or 0 for r in pts], cmap="viridis", s=24)
-        fig.colorbar(sc, ax=ax, label="SII")
+@functools.cache
+def _reference_kappas() -> tuple[float, float]:
+    """κ_t, κ_r of the reference design at its reference pose (the mark on the plots)."""
     ref = evaluate_stiffness(preset())
-    ax.scatter([ref.kappa_t[0, 0]], [ref.kappa_r[0, 0]], marker="*", s=200, c="red", label="reference design")
-    ax.set_xlabel("κ_t at the reference pose [N]")
-    ax.set_ylabel("κ_r at the reference pose [N·m]")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="lower right")
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100)
-    plt.close(fig)
-    return buf.getvalue()
+    return float(ref.kappa_t[0, 0]), float(ref.kappa_r[0, 0])

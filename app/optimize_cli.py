@@ -12,67 +12,15 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 from pathlib import Path
-
-import numpy as np
 
 from optimizer import OptimizationRun, RunResult
 from optimizer.evaluation import objective_label
 
+from .files import atomic_write, json_safe
+from .plots import pareto_png
+
 __all__ = ["run_optimization", "write_results"]
-
-
-def _atomic_write(path: Path, data: bytes | str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    if isinstance(data, str):
-        tmp.write_text(data, encoding="utf-8")
-    else:
-        tmp.write_bytes(data)
-    tmp.replace(path)
-
-
-def _json_safe(x):
-    if isinstance(x, dict):
-        return {k: _json_safe(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_json_safe(v) for v in x]
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(x) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    if isinstance(x, np.ndarray):
-        return _json_safe(x.tolist())
-    return x
-
-
-def _pareto_png(res: RunResult, path: Path, reference: dict) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    rows = res.rows()
-    fig, ax = plt.subplots(figsize=(7.5, 5.5))
-    if rows:
-        kt = np.array([r["kappa_t_pose"] for r in rows])
-        kr = np.array([r["kappa_r_pose"] for r in rows])
-        sii = np.array([r["sii"] for r in rows])
-        sc = ax.scatter(kt, kr, c=sii, cmap="viridis", s=28, label="Pareto front")
-        fig.colorbar(sc, ax=ax, label="SII (against the reference design)")
-    ax.scatter([reference["kappa_t_pose"]], [reference["kappa_r_pose"]], marker="*", s=220, c="red",
-               label="reference design")
-    ax.set_xlabel("κ_t at the reference pose [N]")
-    ax.set_ylabel("κ_r at the reference pose [N·m]")
-    objs = ", ".join(objective_label(o) for o in res.spec.objectives)
-    ax.set_title(f"{res.spec.name}: front of {len(rows)} designs (objectives: {objs})")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="lower right")
-    fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp")
-    fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
-    tmp.replace(path)
 
 
 def write_results(res: RunResult, out: Path, reference: dict) -> None:
@@ -86,7 +34,7 @@ def write_results(res: RunResult, out: Path, reference: dict) -> None:
     w = csv.writer(buf)
     for line in lines:
         w.writerow([f"{v:.10g}" if isinstance(v, float) else v for v in line])
-    _atomic_write(out / "front.csv", buf.getvalue())
+    atomic_write(out / "front.csv", buf.getvalue())
     hist_cols = ["generation", "evaluations", "hypervolume", "non_dominated", "feasible", "elapsed_s"]
     best_cols = [f"best_{objective_label(o)}" for o in res.spec.objectives]
     buf = io.StringIO()
@@ -94,12 +42,14 @@ def write_results(res: RunResult, out: Path, reference: dict) -> None:
     w.writerow(hist_cols + best_cols)
     for h in res.history:
         w.writerow([h[c] for c in hist_cols] + [h["best"][objective_label(o)] for o in res.spec.objectives])
-    _atomic_write(out / "history.csv", buf.getvalue())
+    atomic_write(out / "history.csv", buf.getvalue())
     doc = {"spec": res.spec.model_dump(mode="json"), "front": rows,
            "hypervolume_reference": res.hypervolume_reference, "history": res.history,
            "reference_design": reference}
-    _atomic_write(out / "front.json", json.dumps(_json_safe(doc), indent=1))
-    _pareto_png(res, out / "pareto.png", reference)
+    atomic_write(out / "front.json", json.dumps(json_safe(doc), indent=1))
+    objs = ", ".join(objective_label(o) for o in res.spec.objectives)
+    title = f"{res.spec.name}: front of {len(rows)} designs (objectives: {objs})"
+    atomic_write(out / "pareto.png", pareto_png(rows, (reference["kappa_t_pose"], reference["kappa_r_pose"]), title))
 
 
 def run_optimization(run: OptimizationRun, out: Path, progress: bool = True) -> RunResult:
@@ -116,9 +66,9 @@ def run_optimization(run: OptimizationRun, out: Path, progress: bool = True) -> 
         bar.set_postfix(evals=rec["evaluations"], hv=f"{rec['hypervolume']:.4g}", front=rec["non_dominated"])
 
     try:
-        res = run.run(on_gen, lambda state: _atomic_write(out / "checkpoint.pkl", state))
+        res = run.run(on_gen, lambda state: atomic_write(out / "checkpoint.pkl", state))
     finally:
         bar.close()
-    _atomic_write(out / "checkpoint.pkl", run.state())
+    atomic_write(out / "checkpoint.pkl", run.state())
     write_results(res, out, run.problem.ctx.reference)
     return res

@@ -12,7 +12,7 @@ from model.constraint_wrenches import ACTUATOR_NAMES, JOINT_NAMES  # noqa: E402
 from model.constructions import AXES  # noqa: E402
 from model.fourier import FUNDAMENTAL_HZ, MOTIONS  # noqa: E402
 
-__all__ = ["all_figures", "close"]
+__all__ = ["all_figures", "close", "pareto_png"]
 
 
 def close(fig) -> None:
@@ -155,3 +155,28 @@ def all_figures(a) -> dict:
         "harmonics.png": _harmonics(a),
         "sensitivities.png": _sensitivities(a),
     }
+
+
+def pareto_png(rows: list[dict], reference: tuple[float, float], title: str | None = None) -> bytes:
+    """κ_t against κ_r (at the reference pose) of front rows, SII as colour, the reference
+    design (κ_t0, κ_r0) marked: PNG bytes."""
+    import io
+
+    fig, ax = plt.subplots(figsize=(7.5, 5.5))
+    pts = [r for r in rows if r.get("kappa_t_pose") is not None and r.get("kappa_r_pose") is not None]
+    if pts:
+        sc = ax.scatter([r["kappa_t_pose"] for r in pts], [r["kappa_r_pose"] for r in pts],
+                        c=[r.get("sii") or 0.0 for r in pts], cmap="viridis", s=28, label="Pareto front")
+        fig.colorbar(sc, ax=ax, label="SII (against the reference design)")
+    ax.scatter([reference[0]], [reference[1]], marker="*", s=220, c="red", label="reference design")
+    ax.set_xlabel("κ_t at the reference pose [N]")
+    ax.set_ylabel("κ_r at the reference pose [N·m]")
+    if title:
+        ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right")
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    return buf.getvalue()

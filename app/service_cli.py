@@ -12,9 +12,7 @@ import logging
 import multiprocessing as mp
 import os
 import signal
-import sys
 import threading
-import time
 import urllib.error
 import urllib.request
 
@@ -107,8 +105,3 @@ def client_request(server: str, method: str, path: str, body=None, token: str | 
     except urllib.error.URLError as e:
         raise ConnectionError(f"cannot reach {server}: {e.reason}") from None
 
-
-def main_guard():  # pragma: no cover
-    if sys.platform == "win32":
-        mp.freeze_support()
-    time.sleep(0)

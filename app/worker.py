@@ -16,11 +16,11 @@ import os
 import signal
 import socket
 import threading
-import time
 import uuid
 
 from optimizer import OptimizationRun, RunSpec
 
+from .files import json_safe
 from .storage.store import RunStore, open_store
 
 __all__ = ["worker_id", "execute_claim", "work_once", "worker_loop"]
@@ -33,10 +33,7 @@ def worker_id() -> str:
 
 
 def _front_rows(run: OptimizationRun) -> list[dict]:
-    import math
-
-    rows = run.result().rows()
-    return [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in r.items()} for r in rows]
+    return json_safe(run.result().rows())
 
 
 def execute_claim(store: RunStore, claim, worker: str, lease_seconds: float, should_stop=None) -> str:
@@ -128,7 +125,3 @@ def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_sec
             break
     return done
 
-
-if __name__ == "__main__":  # pragma: no cover
-    worker_loop()
-    time.sleep(0)

@@ -27,6 +27,7 @@ __all__ = [
     "forward_kinematics",
     "limb_points",
     "base_points",
+    "wrist_points",
     "JointMotion",
     "inverse_kinematics_rates",
     "parallel_singularity_margin",
@@ -67,6 +68,14 @@ def _wrap(a):
     return np.pi - np.mod(np.pi - a, 2 * np.pi)
 
 
+def wrist_points(g: GeometryArrays, pose) -> np.ndarray:
+    """The wrist points A_I = P − h e_z − a_I m(φ), A_II = P − h e_z + a_II m(φ): (..., 2, 3)."""
+    pose = np.asarray(pose, dtype=float)
+    m = _m(pose[..., 3])
+    top = pose[..., :3] - np.asarray(g.h)[..., None] * E_Z
+    return np.stack([top - np.asarray(g.a_I)[..., None] * m, top + np.asarray(g.a_II)[..., None] * m], axis=-2)
+
+
 def inverse_kinematics(g: GeometryArrays, pose) -> tuple[np.ndarray, np.ndarray]:
     """Joint angles for platform poses (MODEL.md §4).
 
@@ -75,19 +84,9 @@ def inverse_kinematics(g: GeometryArrays, pose) -> tuple[np.ndarray, np.ndarray]
     Branch θJ2 > θJ3 (elbow outward).  Unreachable limbs get NaN angles.
     """
     pose = np.asarray(pose, dtype=float)
-    p = pose[..., :3]
     phi = pose[..., 3]
-    m = _m(phi)
-    h = np.asarray(g.h)[..., None]
-    a_pts = np.stack(
-        [
-            p - h * E_Z - np.asarray(g.a_I)[..., None] * m,
-            p - h * E_Z + np.asarray(g.a_II)[..., None] * m,
-        ],
-        axis=-2,
-    )  # (..., 2, 3)
-    base_x = np.stack(np.broadcast_arrays(np.zeros_like(np.asarray(g.l0, dtype=float)), g.l0), axis=-1)
-    dx = a_pts[..., 0] - base_x
+    a_pts = wrist_points(g, pose)  # (..., 2, 3)
+    dx = a_pts[..., 0] - np.asarray(g.l0, dtype=float)[..., None] * np.array([0.0, 1.0])
     dy = a_pts[..., 1]
     rho = np.hypot(dx, dy)
     theta1 = np.arctan2(dy, dx)
@@ -232,7 +231,8 @@ def inverse_kinematics_rates(g: GeometryArrays, pose, dpose, ddpose) -> tuple[Jo
     t1, t2, t3 = theta[..., 0], theta[..., 1], theta[..., 2]
     u = np.stack([np.cos(t1), np.sin(t1)], axis=-1)
     n = np.stack([-np.sin(t1), np.cos(t1)], axis=-1)
-    pts_rho = np.hypot(*np.moveaxis(_wrist_horizontal(g, pose), -1, 0))
+    horizontal = (wrist_points(g, pose) - base_points(g))[..., :2]
+    pts_rho = np.hypot(horizontal[..., 0], horizontal[..., 1])
     drho = np.sum(da[..., :2] * u, axis=-1)
     dt1 = np.sum(da[..., :2] * n, axis=-1) / pts_rho
     ddrho = np.sum(dda[..., :2] * u, axis=-1) + pts_rho * dt1**2
@@ -258,13 +258,3 @@ def inverse_kinematics_rates(g: GeometryArrays, pose, dpose, ddpose) -> tuple[Jo
         np.stack([ddt1, ddt2, ddt3, ddt4], axis=-1),
     )
     return motion, reach
-
-
-def _wrist_horizontal(g: GeometryArrays, pose) -> np.ndarray:
-    """Horizontal vector from O_J0 to A_J: (..., 2, 2)."""
-    pose = np.asarray(pose, dtype=float)
-    m = _m(pose[..., 3])
-    a_i = pose[..., :2] - np.asarray(g.a_I)[..., None] * m[..., :2]
-    a_ii = pose[..., :2] + np.asarray(g.a_II)[..., None] * m[..., :2]
-    l0 = np.asarray(g.l0, dtype=float)
-    return np.stack([a_i, a_ii - np.stack(np.broadcast_arrays(l0, np.zeros_like(l0)), -1)], axis=-2)

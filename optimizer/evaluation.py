@@ -27,7 +27,7 @@ from model.workspace import workspace_volume
 from .design_space import DesignSpace
 from .spec import OBJECTIVES, RunSpec
 
-__all__ = ["Evaluation", "evaluate_chunk", "objective_label", "Context"]
+__all__ = ["Evaluation", "evaluate_chunk", "objective_label", "reference_key", "Context"]
 
 
 def objective_label(o) -> str:
@@ -120,7 +120,8 @@ class Context:
         return (c.workspace_min_ratio or 0.0) * self.reference["workspace"]
 
 
-def _key(o) -> str:
+def reference_key(o) -> str:
+    """The key of an objective's value in `raw_values` and in the base design's reference."""
     return o.name if o.name in ("mass", "workspace") else f"{o.name}_{o.mode}"
 
 
@@ -145,10 +146,10 @@ def evaluate_chunk(ctx: Context, x) -> Evaluation:
         rows = index[ok]
         reason[index[~ok & (reason[index] == "")]] = "reference pose not evaluable"
         for j, o in enumerate(objs):
-            v = raw[_key(o)][ok]
+            v = raw[reference_key(o)][ok]
             values[objective_label(o)][rows] = v
             sense = OBJECTIVES[o.name][1]
-            F[rows, j] = -sense * np.nan_to_num(v, nan=0.0) / ctx.reference[_key(o)]
+            F[rows, j] = -sense * np.nan_to_num(v, nan=0.0) / ctx.reference[reference_key(o)]
         G[rows, 0] = 0.0
         col = 1
         if spec.constraints.cycle_reachable:

@@ -27,7 +27,7 @@ from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from model import preset
 
 from .design_space import DesignSpace
-from .evaluation import Context, Evaluation, evaluate_chunk, objective_label
+from .evaluation import Context, Evaluation, evaluate_chunk, objective_label, reference_key
 from .spec import OBJECTIVES, RunSpec
 
 __all__ = ["SMGProblem", "OptimizationRun", "RunResult", "hypervolume_reference"]
@@ -191,7 +191,7 @@ class OptimizationRun:
         best = {}
         for j, o in enumerate(self.spec.objectives):
             if len(F):
-                ref = self.problem.ctx.reference[o.name if o.name in ("mass", "workspace") else f"{o.name}_{o.mode}"]
+                ref = self.problem.ctx.reference[reference_key(o)]
                 best[objective_label(o)] = float(-OBJECTIVES[o.name][1] * F[:, j].min() * ref)
             else:
                 best[objective_label(o)] = None

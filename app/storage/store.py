@@ -24,7 +24,7 @@ from types import SimpleNamespace
 from sqlalchemy import and_, create_engine, delete, event, func, or_, select, update
 from sqlalchemy.orm import Session, sessionmaker
 
-from .models import STATUSES, Checkpoint, FrontMember, GenerationRecord, Run
+from .models import Checkpoint, FrontMember, GenerationRecord, Run
 
 __all__ = ["RunStore", "SQLStore", "RunInfo", "Claim", "open_store", "now_utc", "DEFAULT_DB"]
 
@@ -340,5 +340,3 @@ def open_store(url: str | None = None) -> SQLStore:
     """The store at `url` (default: SQLite file smg-runs.sqlite in the working directory)."""
     return SQLStore(url or DEFAULT_DB)
 
-
-assert set(STATUSES) >= set(TERMINAL)
