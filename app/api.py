@@ -1,13 +1,14 @@
 """The REST API (FastAPI): runs queued for the workers, their progress and fronts, one-off
 evaluations, presets, health and the web page.
 
-Errors are JSON ``{"error": {"message": ..., "field": ...}}`` with a 4xx status; run specs
-are validated with the optimiser's own spec (422 with the field path).  When the
-environment variable SMG_API_TOKEN is set, every mutating endpoint needs
-``Authorization: Bearer <token>`` (401 otherwise).  Limits (environment, defaults):
-SMG_MAX_EVALUATIONS population × generations per run (2 000 000, else 422),
-SMG_MAX_QUEUED queued runs per server (100, else 429), SMG_MAX_REQUEST_BYTES request body
-size (1 000 000, else 413).  Nothing a user sends becomes a filesystem path.
+Every error is JSON ``{"error": {"message": ..., "field": ...}}``: 4xx for the client's
+mistakes (422 with the field path), 503 with ``Retry-After`` when the run store cannot
+serve (read-only, full, missing database), 500 only for a bug (logged, no internals).
+Mutating endpoints (``POST``, ``DELETE``) need ``Content-Type: application/json`` on a
+POST and no foreign ``Origin`` (cross-site request forgery), and the API token when one
+is configured (``Authorization: Bearer <token>``, compared in constant time).  Limits:
+see :class:`app.settings.Settings`; a request body is counted as it streams, however it
+is framed.  Nothing a user sends becomes a filesystem path or a network address.
 """
 
 from __future__ import annotations
@@ -15,91 +16,92 @@ from __future__ import annotations
 import asyncio
 import csv
 import functools
+import hmac
 import io
 import json
-import os
-from dataclasses import dataclass
+import logging
 from typing import Annotated, Any, Literal
+from urllib.parse import urlsplit
 
 import anyio
-from fastapi import APIRouter, Body, Depends, FastAPI, HTTPException, Query, Request
+from fastapi import APIRouter, Body, Depends, FastAPI, Query, Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import HTMLResponse, JSONResponse, Response, StreamingResponse
-from pydantic import BaseModel, Field, ValidationError
+from fastapi.responses import JSONResponse, Response, StreamingResponse
+from fastapi.routing import APIRoute
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from model import SMGDesign, describe_validation_error, evaluate_stiffness, preset
 from model.constructions import construction_presets
 from model.design import PRESETS as DESIGN_PRESETS
 from optimizer import PRESETS as RUN_PRESETS
 from optimizer import resolve_spec
+from optimizer.evaluation import front_columns
+from optimizer.resources import estimate_resources
 
 from .files import json_safe
-from .storage.store import TERMINAL, RunStore, open_store
+from .request_json import JSONBodyError, parse_json
+from .settings import Settings
+from .storage.store import TERMINAL, QueueFull, RunStore, StorageUnavailable, open_store
 
 __all__ = ["create_app", "Settings"]
 
-
-@dataclass(frozen=True)
-class Settings:
-    db_url: str | None = None
-    token: str | None = None
-    max_evaluations: int = 2_000_000
-    max_queued: int = 100
-    max_request_bytes: int = 1_000_000
-
-    @classmethod
-    def from_env(cls, db_url: str | None = None) -> Settings:
-        env = os.environ
-        return cls(
-            db_url=db_url or env.get("SMG_DB"),
-            token=env.get("SMG_API_TOKEN") or None,
-            max_evaluations=int(env.get("SMG_MAX_EVALUATIONS", 2_000_000)),
-            max_queued=int(env.get("SMG_MAX_QUEUED", 100)),
-            max_request_bytes=int(env.get("SMG_MAX_REQUEST_BYTES", 1_000_000)),
-        )
+log = logging.getLogger("smg.api")
 
 
-class ApiError(Exception):
-    def __init__(self, status: int, message: str, field: str | None = None):
-        super().__init__(message)
-        self.status, self.message, self.field = status, message, field
+class ApiError(StarletteHTTPException):
+    """A client-facing error: status, one-line message, the field it concerns."""
+
+    def __init__(self, status: int, message: str, field: str | None = None, headers: dict | None = None):
+        super().__init__(status, message, headers)
+        self.message, self.field = message, field
 
 
 def _error(status: int, message: str, field: str | None = None, headers=None) -> JSONResponse:
     return JSONResponse({"error": {"message": message, "field": field}}, status_code=status, headers=headers)
 
 
+class _SafeJSONRequest(Request):
+    """A request whose JSON body is parsed by `parse_json` (no NaN, bounded depth)."""
+
+    async def json(self) -> Any:
+        if not hasattr(self, "_json"):
+            try:
+                self._json = parse_json(await self.body())
+            except JSONBodyError as e:
+                raise ApiError(422, str(e), e.field) from None
+        return self._json
+
+
+class SafeJSONRoute(APIRoute):
+    """Routes whose typed JSON bodies are read through `_SafeJSONRequest`."""
+
+    def get_route_handler(self):
+        handler = super().get_route_handler()
+
+        async def safe_handler(request: Request):
+            return await handler(_SafeJSONRequest(request.scope, request.receive))
+
+        return safe_handler
+
+
+_Finite = Annotated[float, Field(allow_inf_nan=False)]
+
+
 class EvaluateRequest(BaseModel):
     """One design (a design object, or a preset name) at given poses or along its cycle."""
 
+    model_config = ConfigDict(extra="forbid", json_schema_extra={
+        "examples": [{"preset": "reference", "poses": [[0.3, 0, 0.991, 0]]}]})
+
     design: dict[str, Any] | None = Field(None, description="a design in the interchange format")
-    preset: str | None = Field(None, description="or a design preset name, e.g. 'reference'")
-    poses: Annotated[list[Annotated[list[float], Field(min_length=4, max_length=4)]], Field(max_length=1000)] | None \
+    preset: str | None = Field(None, max_length=100, description="or a design preset name, e.g. 'reference'")
+    poses: Annotated[list[Annotated[list[_Finite], Field(min_length=4, max_length=4)]],
+                     Field(min_length=1, max_length=1000)] | None \
         = Field(None, description="poses [x, y, z, phi] (m, rad); default: the reference pose")
     cycle: Annotated[int, Field(ge=2, le=1001)] | None = Field(None, description="or N samples of the test cycle")
     frequencies: bool = True
     lumped: bool = False
-
-    model_config = {"json_schema_extra": {"examples": [{"preset": "reference", "poses": [[0.3, 0, 0.991, 0]]}]}}
-
-
-class _BodyLimit:
-    """Pure ASGI middleware: refuse a declared body over the limit with 413 before reading it."""
-
-    def __init__(self, app, limit: int):
-        self.app, self.limit = app, limit
-
-    async def __call__(self, scope, receive, send):
-        if scope["type"] == "http":
-            for name, value in scope.get("headers", ()):
-                if name == b"content-length":
-                    try:
-                        size = int(value)
-                    except ValueError:
-                        return await _error(400, "content-length: not a number", "content-length")(scope, receive, send)
-                    if size > self.limit:
-                        return await _error(413, f"request body over {self.limit} bytes")(scope, receive, send)
-        await self.app(scope, receive, send)
 
 
 def get_store(request: Request) -> RunStore:
@@ -107,40 +109,50 @@ def get_store(request: Request) -> RunStore:
 
 
 def require_token(request: Request) -> None:
-    """When SMG_API_TOKEN is set, mutating endpoints need it (401 otherwise)."""
+    """When a token is configured, mutating endpoints need it (401 otherwise)."""
     token = request.app.state.settings.token
     if not token:
         return
     auth = request.headers.get("authorization", "")
-    given = auth[7:] if auth.lower().startswith("bearer ") else request.headers.get("x-api-token")
-    if given != token:
-        raise ApiError(401, "a valid API token is required (Authorization: Bearer <token>)", "authorization")
+    scheme, _, given = auth.partition(" ")
+    if not (scheme.lower() == "bearer" and hmac.compare_digest(given.strip().encode(), token.encode())):
+        raise ApiError(401, "a valid API token is required (Authorization: Bearer <token>)", "authorization",
+                       {"WWW-Authenticate": "Bearer"})
+
+
+def same_origin_json(request: Request) -> None:
+    """Refuse what a foreign web page can make a browser send: a POST that is not
+    `application/json` (forms and `text/plain` need no CORS preflight), or any mutating
+    request whose `Origin` (or `Sec-Fetch-Site`) says it comes from another site."""
+    origin = request.headers.get("origin")
+    if origin is not None:
+        allowed = request.app.state.settings.origins
+        host = request.headers.get("host", "")
+        if urlsplit(origin).netloc != host and origin.rstrip("/") not in allowed:
+            raise ApiError(403, f"cross-origin request refused (Origin {origin[:100]}); the page must be served "
+                                "by this server, or the origin listed in SMG_ALLOWED_ORIGINS", "origin")
+    elif request.headers.get("sec-fetch-site") == "cross-site":
+        raise ApiError(403, "cross-site request refused", "origin")
+    if request.method == "POST":
+        media = request.headers.get("content-type", "").split(";")[0].strip().lower()
+        if media != "application/json":
+            raise ApiError(415, "send the body as JSON with Content-Type: application/json", "content-type")
 
 
 StoreDep = Annotated[RunStore, Depends(get_store)]
+MUTATING = [Depends(same_origin_json), Depends(require_token)]
 RUN_EXAMPLE = {"preset": "thesis", "algorithm": {"population": 40, "generations": 30, "seed": 1}}
 
 
-def create_app(settings: Settings | None = None, store: RunStore | None = None) -> FastAPI:
-    """The application; the store opens `settings.db_url` (default SQLite file)."""
-    settings = settings or Settings.from_env()
-    store = store or open_store(settings.db_url)
-    app = FastAPI(
-        title="smg-design", version="0.1.0",
-        description="Structural design optimisation of the McGill SMG: queue NSGA-II runs, watch them, "
-                    "download Pareto fronts, evaluate single designs.",
-    )
-    app.state.store = store
-    app.state.settings = settings
-
-    @app.exception_handler(ApiError)
-    async def _api_error(_request, exc: ApiError):
-        headers = {"WWW-Authenticate": "Bearer"} if exc.status == 401 else None
-        return _error(exc.status, exc.message, exc.field, headers)
-
-    @app.exception_handler(HTTPException)
-    async def _http_error(_request, exc: HTTPException):
-        return _error(exc.status_code, str(exc.detail))
+def _install_error_handlers(app: FastAPI) -> None:
+    @app.exception_handler(StarletteHTTPException)
+    async def _http_error(_request, exc: StarletteHTTPException):
+        if isinstance(exc, ApiError):
+            return _error(exc.status_code, exc.message, exc.field, exc.headers)
+        messages = {404: "no such route", 405: "method not allowed on this route",
+                    413: "request body too large"}
+        message = messages.get(exc.status_code, str(exc.detail))
+        return _error(exc.status_code, message, None, getattr(exc, "headers", None))
 
     @app.exception_handler(RequestValidationError)
     async def _validation(_request, exc: RequestValidationError):
@@ -149,37 +161,53 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
         loc = ".".join(str(p) for p in first.get("loc", ()) if p not in ("body", "query", "path"))
         return _error(422, f"{loc + ': ' if loc else ''}{first.get('msg')}", loc or None)
 
-    app.add_middleware(_BodyLimit, limit=settings.max_request_bytes)
+    @app.exception_handler(StorageUnavailable)
+    async def _storage(_request, exc: StorageUnavailable):
+        log.warning("%s", exc)
+        return _error(503, str(exc), None, {"Retry-After": "5"})
 
-    async def body_json(request: Request) -> Any:
-        raw = await request.body()
-        if len(raw) > settings.max_request_bytes:
-            raise ApiError(413, f"request body over {settings.max_request_bytes} bytes")
-        try:
-            return json.loads(raw or b"null")
-        except (json.JSONDecodeError, UnicodeDecodeError) as e:
-            raise ApiError(422, f"the body is not valid JSON: {e}") from None
+    @app.exception_handler(RecursionError)
+    async def _too_deep(_request, _exc):
+        return _error(422, "the request is nested too deeply")
 
-    runs = APIRouter(prefix="/runs", tags=["runs"])
+    @app.exception_handler(Exception)
+    async def _bug(request: Request, exc: Exception):
+        log.exception("unhandled error on %s %s", request.method, request.url.path)
+        return _error(500, "internal error (logged on the server)")
+
+
+def _size_check(spec, settings: Settings) -> None:
+    """Refuse at submission what the workers could not run: too many evaluations, too much memory."""
+    est = estimate_resources(spec)
+    if est.evaluations > settings.max_evaluations:
+        raise ApiError(422, f"population × generations = {est.evaluations} exceeds this server's limit of "
+                            f"{settings.max_evaluations} evaluations", "algorithm")
+    if est.memory_bytes > settings.max_run_memory_mb * 1024 * 1024:
+        raise ApiError(422, f"this run would need {est.describe()}, over this server's limit of "
+                            f"{settings.max_run_memory_mb} MB per run; lower {est.field}", est.field)
+
+
+def _runs_router(settings: Settings) -> APIRouter:
+    runs = APIRouter(prefix="/runs", tags=["runs"], route_class=SafeJSONRoute)
 
     def _found(store_: RunStore, run_id: str):
         info = store_.get_run(run_id)
         if info is None:
-            raise ApiError(404, f"no run {run_id!r}", "run_id")
+            raise ApiError(404, f"no run {run_id[:100]!r}", "run_id")
         return info
 
-    def _view(info, request: Request | None = None) -> dict:
+    def _view(info) -> dict:
         d = info.to_dict()
         d["progress"] = info.generation / info.generations if info.generations else 0.0
         d["url"] = f"/runs/{info.id}"
         return json_safe(d)
 
-    @runs.post("", status_code=201, dependencies=[Depends(require_token)],
+    @runs.post("", status_code=201, dependencies=MUTATING,
                openapi_extra={"requestBody": {"content": {"application/json": {
                    "schema": {"type": "object"}, "example": RUN_EXAMPLE}}, "required": True}})
     async def submit_run(request: Request, store_: StoreDep):
         """Queue an optimisation run: a run spec (presets allowed: thesis, thesis-cycle, constructions)."""
-        data = await body_json(request)
+        data = await request.json()  # a _SafeJSONRequest (the router's route class)
         if not isinstance(data, dict):
             raise ApiError(422, "a run spec must be a JSON object")
         try:
@@ -189,14 +217,12 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
             raise ApiError(422, msg, msg.split(":")[0] if ":" in msg else None) from None
         except KeyError as e:
             raise ApiError(422, str(e).strip("'\""), "preset") from None
-        size = spec.algorithm.population * spec.algorithm.generations
-        if size > settings.max_evaluations:
-            raise ApiError(422, f"population × generations = {size} exceeds this server's limit of "
-                                f"{settings.max_evaluations} evaluations", "algorithm")
-        if store_.count("queued") >= settings.max_queued:
-            raise ApiError(429, f"the queue is full ({settings.max_queued} queued runs); try again later")
-        info = await anyio.to_thread.run_sync(
-            lambda: store_.create_run(spec.model_dump(mode="json"), spec.name, spec.algorithm.generations))
+        _size_check(spec, settings)
+        try:
+            info = await anyio.to_thread.run_sync(lambda: store_.create_run(
+                spec.model_dump(mode="json"), spec.name, spec.algorithm.generations, settings.max_queued))
+        except QueueFull as e:
+            raise ApiError(429, str(e), None, {"Retry-After": "30"}) from None
         return {"id": info.id, "url": f"/runs/{info.id}", "status": info.status}
 
     @runs.get("")
@@ -215,17 +241,19 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
         writers), cheaper than a hop to the thread pool under many concurrent clients."""
         return JSONResponse(_view(_found(store_, run_id)))
 
-    @runs.post("/{run_id}/cancel", dependencies=[Depends(require_token)])
+    @runs.post("/{run_id}/cancel", dependencies=MUTATING)
     def cancel_run(run_id: str, store_: StoreDep):
-        """Cancel: a queued run at once, a running one between two generations."""
-        _found(store_, run_id)
-        return _view(store_.request_cancel(run_id))
+        """Cancel: a queued run at once, a running one at the end of its current generation."""
+        info = store_.request_cancel(run_id)
+        if info is None:
+            raise ApiError(404, f"no run {run_id[:100]!r}", "run_id")
+        return _view(info)
 
-    @runs.delete("/{run_id}", status_code=204, dependencies=[Depends(require_token)])
+    @runs.delete("/{run_id}", status_code=204, dependencies=MUTATING)
     def delete_run(run_id: str, store_: StoreDep):
         """Delete a run and everything stored with it (a worker on it stops)."""
         if not store_.delete_run(run_id):
-            raise ApiError(404, f"no run {run_id!r}", "run_id")
+            raise ApiError(404, f"no run {run_id[:100]!r}", "run_id")
         return Response(status_code=204)
 
     @runs.get("/{run_id}/front")
@@ -236,6 +264,12 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
         if format == "json":
             return {"run": info.id, "status": info.status, "generation": info.generation, "front": json_safe(rows)}
         cols = []
+        if not rows:
+            spec = store_.spec(run_id)
+            try:
+                cols = front_columns(resolve_spec(spec)) if spec is not None else []
+            except (ValidationError, KeyError, TypeError):
+                cols = []
         for r in rows:
             cols += [c for c in r if c not in cols]
         buf = io.StringIO()
@@ -274,7 +308,12 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
             loop = asyncio.get_running_loop()
             t_end = loop.time() + max_seconds
             while loop.time() < t_end:
-                info = await anyio.to_thread.run_sync(store_.get_run, run_id)
+                try:
+                    info = await anyio.to_thread.run_sync(store_.get_run, run_id)
+                except StorageUnavailable as e:
+                    yield f"event: unavailable\ndata: {json.dumps({'error': str(e)})}\n\n"
+                    await asyncio.sleep(2.0)
+                    continue
                 if info is None:
                     yield "event: end\ndata: {\"deleted\": true}\n\n"
                     return
@@ -290,50 +329,69 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
 
         return StreamingResponse(stream(), media_type="text/event-stream", headers={"Cache-Control": "no-cache"})
 
-    app.include_router(runs)
+    return runs
 
-    @app.post("/evaluate", tags=["evaluate"])
+
+def _evaluate(req: EvaluateRequest) -> dict:
+    """One design at given poses (or along its cycle): 6×6 stiffness, indices, frequencies."""
+    import numpy as np
+
+    if req.design is not None and req.preset is not None:
+        raise ApiError(422, "give a design or a preset, not both", "design")
+    if req.poses is not None and req.cycle is not None:
+        raise ApiError(422, "give poses or cycle, not both", "cycle")
+    if req.design is not None:
+        try:
+            design = SMGDesign.model_validate(req.design)
+        except ValidationError as e:
+            msg = describe_validation_error(e).splitlines()[0]
+            raise ApiError(422, f"design.{msg}", "design." + msg.split(":")[0]) from None
+    else:
+        name = req.preset or "reference"
+        if name not in DESIGN_PRESETS:
+            raise ApiError(422, f"unknown design preset {name!r}", "preset")
+        design = preset(name)
+    poses = np.array(req.poses, dtype=float) if req.poses else None
+    res = evaluate_stiffness(design, poses, cycle=req.cycle)
+    freq = None
+    if req.frequencies:
+        from model.dynamics import natural_frequencies
+
+        freq = natural_frequencies(design, poses, cycle=req.cycle, lumped=req.lumped)
+    out = []
+    for i in range(res.poses.shape[1]):
+        ok = bool(res.ok[0, i])
+        out.append({
+            "pose": dict(zip(("x", "y", "z", "phi"), map(float, res.poses[0, i]))),
+            "reachable": ok, "reason": str(res.reason[0, i]) or None,
+            "K": res.K[0, i].tolist() if ok else None,
+            "kappa_t": float(res.kappa_t[0, i]) if ok else None,
+            "kappa_r": float(res.kappa_r[0, i]) if ok else None,
+            "frequencies_hz": freq.frequencies_hz[0, i].tolist() if (freq is not None and ok) else None,
+        })
+    return {"design": design.name, "results": json_safe(out)}
+
+
+def create_app(settings: Settings | None = None, store: RunStore | None = None) -> FastAPI:
+    """The application; the store opens `settings.db_url` (default SQLite file)."""
+    settings = settings or Settings.from_env()
+    store = store or open_store(settings.db_url)
+    app = FastAPI(
+        title="smg-design", version="0.1.0", max_body_size=settings.max_request_bytes,
+        description="Structural design optimisation of the McGill SMG: queue NSGA-II runs, watch them, "
+                    "download Pareto fronts, evaluate single designs.",
+    )
+    app.router.route_class = SafeJSONRoute
+    app.state.store = store
+    app.state.settings = settings
+    _install_error_handlers(app)
+    app.include_router(_runs_router(settings))
+
+    @app.post("/evaluate", tags=["evaluate"], dependencies=[Depends(same_origin_json)])
     def evaluate(req: Annotated[EvaluateRequest, Body(examples=[{"preset": "reference",
                                                                  "poses": [[0.3, 0, 0.991, 0]]}])]):
         """One design at given poses (or along its cycle): 6×6 stiffness, indices, frequencies."""
-        if req.design is not None and req.preset is not None:
-            raise ApiError(422, "give a design or a preset, not both", "design")
-        if req.poses is not None and req.cycle is not None:
-            raise ApiError(422, "give poses or cycle, not both", "cycle")
-        if req.design is not None:
-            try:
-                design = SMGDesign.model_validate(req.design)
-            except ValidationError as e:
-                msg = describe_validation_error(e).splitlines()[0]
-                raise ApiError(422, f"design.{msg}", "design." + msg.split(":")[0]) from None
-        else:
-            name = req.preset or "reference"
-            if name not in DESIGN_PRESETS:
-                raise ApiError(422, f"unknown design preset {name!r}", "preset")
-            design = preset(name)
-        import numpy as np
-
-        poses = np.array(req.poses, dtype=float) if req.poses else None
-        if poses is not None and not np.all(np.isfinite(poses)):
-            raise ApiError(422, "poses: non-finite values", "poses")
-        res = evaluate_stiffness(design, poses, cycle=req.cycle)
-        freq = None
-        if req.frequencies:
-            from model.dynamics import natural_frequencies
-
-            freq = natural_frequencies(design, poses, cycle=req.cycle, lumped=req.lumped)
-        out = []
-        for i in range(res.poses.shape[1]):
-            ok = bool(res.ok[0, i])
-            out.append({
-                "pose": dict(zip(("x", "y", "z", "phi"), map(float, res.poses[0, i]))),
-                "reachable": ok, "reason": str(res.reason[0, i]) or None,
-                "K": res.K[0, i].tolist() if ok else None,
-                "kappa_t": float(res.kappa_t[0, i]) if ok else None,
-                "kappa_r": float(res.kappa_r[0, i]) if ok else None,
-                "frequencies_hz": freq.frequencies_hz[0, i].tolist() if (freq is not None and ok) else None,
-            })
-        return {"design": design.name, "results": json_safe(out)}
+        return _evaluate(req)
 
     @app.get("/presets", tags=["presets"])
     def presets():
@@ -344,15 +402,13 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
 
     @app.get("/health", tags=["health"])
     def health(store_: StoreDep):
-        """Liveness and the queue's size."""
+        """Liveness, with a write to the run store (503 when it cannot take one), and the queue."""
+        store_.probe()
         return {"status": "ok", "queued": store_.count("queued"), "running": store_.count("running")}
 
-    @app.get("/", response_class=HTMLResponse, include_in_schema=False)
-    def index():
-        from .web import index_html
+    from .web import router as web_router
 
-        return HTMLResponse(index_html())
-
+    app.include_router(web_router)
     return app
 
 

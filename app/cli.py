@@ -5,22 +5,31 @@
     smg laminate 0,90,90,0 [--material ltm25] [--json]
     smg frequencies DESIGN.json --pose x,y,z,phi [--lumped] [--json]
     smg analyze DESIGN.json --out DIR [--samples N] [--json]
-    smg optimize SPEC.json|--thesis --out DIR [--population N] [--generations N] [--seed N] [--resume CKPT]
-    smg serve [--db URL] [--workers N] [--port P] [--lease-seconds S]
-    smg worker --db URL
+    smg optimize SPEC.json|--thesis --out DIR [--population N] [--generations N] [--seed N] [--dask-scheduler A]
+    smg optimize --resume DIR/checkpoint.json --out DIR
+    smg serve [--db URL] [--workers N] [--port P] [--lease-seconds S]   (settings: SMG_… variables)
+    smg worker --db URL [--max-attempts N] [--memory-mb M] [--dask-scheduler A]
     smg submit SPEC.json --server URL;  smg status RUN --server URL;  smg download RUN --format csv|json
+    smg cancel RUN --server URL
 
 DESIGN is a path to a design in the interchange format (MODEL.md §10) or a preset name
-(``reference``).  Bad input exits with status 2 and one line per problem, naming the field.
+(``reference``); design and spec files are UTF-8 JSON (NaN and Infinity are not JSON).
+`--cycle` takes at most 100 000 samples and `analyze --samples` at most 10 000.  Bad input
+(a bad value, an unreadable or invalid file, an output folder that cannot be written, a
+checkpoint that is not one, a server address that is not an http(s) URL) exits with
+status 2 and one line, ``error: ...``, naming the argument or field; never a traceback.
 """
 
 from __future__ import annotations
 
 import argparse
+import http.client
 import json
 import math
 import os
 import sys
+import tempfile
+import urllib.parse
 from pathlib import Path
 
 import numpy as np
@@ -32,9 +41,42 @@ from model.design import PRESETS
 from model.laminate import PlyArrays, laminate
 from model.test_cycle import cycle_times
 
+#: The most samples of the test cycle `smg stiffness --cycle` evaluates (about 1.6 GB of memory).
+MAX_CYCLE_SAMPLES = 100_000
+#: The most instants `smg analyze --samples` evaluates (every analysis at every instant).
+MAX_ANALYSIS_SAMPLES = 10_000
+#: The most worker processes `smg serve --workers` starts, and the longest lease.
+MAX_WORKERS = 256
+MAX_LEASE_SECONDS = 86_400.0
+
 
 class CliError(Exception):
     """A user-facing error: printed as one line, exit status 2."""
+
+
+def read_json_file(ref: str):
+    """The JSON value in the file `ref`; a CliError naming the file if it cannot be read, is
+    not UTF-8, not JSON (NaN and Infinity are not), or is nested too deeply."""
+    try:
+        raw = Path(ref).read_bytes()
+    except OSError as e:
+        raise CliError(f"{ref}: cannot read ({e.strerror or e})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise CliError(f"{ref}: not UTF-8 text (invalid byte at offset {e.start})") from None
+
+    def no_constant(name):
+        raise CliError(f"{ref}: {name} is not valid JSON")
+
+    try:
+        return json.loads(text, parse_constant=no_constant)
+    except json.JSONDecodeError as e:
+        raise CliError(f"{ref}: invalid JSON at line {e.lineno} column {e.colno}: {e.msg}") from None
+    except RecursionError:
+        raise CliError(f"{ref}: nested too deeply") from None
+    except ValueError as e:  # e.g. an integer with more digits than Python converts
+        raise CliError(f"{ref}: invalid JSON: {e}") from None
 
 
 def load_design(ref: str) -> SMGDesign:
@@ -44,18 +86,29 @@ def load_design(ref: str) -> SMGDesign:
         if ref in PRESETS:
             return preset(ref)
         raise CliError(f"{ref}: no such file (and not a preset: {', '.join(sorted(PRESETS))})")
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as e:
-        raise CliError(f"{ref}: invalid JSON at line {e.lineno} column {e.colno}: {e.msg}") from None
-    except OSError as e:
-        raise CliError(f"{ref}: cannot read ({e.strerror})") from None
+    data = read_json_file(ref)
     if not isinstance(data, dict):
         raise CliError(f"{ref}: a design must be a JSON object")
     try:
         return SMGDesign.model_validate(data)
     except ValidationError as e:
         raise CliError(describe_validation_error(e)) from None
+    except RecursionError:
+        raise CliError(f"{ref}: nested too deeply") from None
+
+
+def output_folder(arg: str, name: str = "--out") -> Path:
+    """The output folder `arg`, created, and checked writable before any work is done."""
+    out = Path(arg)
+    if out.exists() and not out.is_dir():
+        raise CliError(f"{name}: {arg} exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as e:
+        raise CliError(f"{name}: {arg}: cannot write there ({e.strerror or e})") from None
+    return out
 
 
 def parse_pose(text: str) -> tuple[float, float, float, float]:
@@ -237,9 +290,9 @@ def cmd_analyze(args) -> int:
     design = load_design(args.design)
     if args.samples < 2:
         raise CliError(f"--samples: need at least 2, got {args.samples}")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise CliError(f"--out: {args.out} exists and is not a folder")
+    if args.samples > MAX_ANALYSIS_SAMPLES:
+        raise CliError(f"--samples: at most {MAX_ANALYSIS_SAMPLES}, got {args.samples}")
+    out = output_folder(args.out)
     try:
         summary = write_analysis(design, out, args.samples)
     except ValueError as e:
@@ -260,40 +313,70 @@ def cmd_analyze(args) -> int:
     return 0
 
 
-def cmd_optimize(args) -> int:
+def _resume(ref: str):
+    """The run continued from the checkpoint file `ref` (one CliError for anything else)."""
+    from optimizer import CheckpointError, OptimizationRun
+
+    from .optimize_cli import CHECKPOINT_FILE
+
+    path = Path(ref)
+    if path.is_dir():
+        raise CliError(f"--resume: {ref} is a folder; give its checkpoint file ({path / CHECKPOINT_FILE})")
+    if not path.is_file():
+        raise CliError(f"--resume: {ref}: no such checkpoint file")
+    try:
+        data = path.read_bytes()
+    except OSError as e:
+        raise CliError(f"--resume: {ref}: cannot read ({e.strerror or e})") from None
+    try:
+        return OptimizationRun.from_state(data)
+    except CheckpointError as e:
+        raise CliError(f"--resume: {ref}: {e}") from None
+
+
+def _new_run(args):
+    """A new run from SPEC.json or --thesis with the command line's overrides."""
     from optimizer import OptimizationRun, resolve_spec
 
+    if args.thesis == bool(args.spec):
+        raise CliError("give a SPEC.json or --thesis (not both)")
+    data = {"preset": "thesis"} if args.thesis else _read_json(args.spec, "SPEC")
+    algo = data.setdefault("algorithm", {}) if isinstance(data, dict) else {}
+    for key in ("population", "generations", "seed"):
+        if getattr(args, key) is not None:
+            algo[key] = getattr(args, key)
+    try:
+        spec = resolve_spec(data)
+    except ValidationError as e:
+        raise CliError(describe_validation_error(e)) from None
+    except (KeyError, TypeError, AttributeError) as e:
+        raise CliError(str(e).strip("'\"")) from None
+    except RecursionError:
+        raise CliError(f"{args.spec or 'SPEC'}: nested too deeply") from None
+    if spec.algorithm.population * spec.algorithm.generations > args.max_evaluations:
+        raise CliError(f"algorithm: population × generations = "
+                       f"{spec.algorithm.population * spec.algorithm.generations} exceeds "
+                       f"--max-evaluations {args.max_evaluations}")
+    return OptimizationRun(spec)
+
+
+def cmd_optimize(args) -> int:
     from .optimize_cli import run_optimization
 
+    if args.max_evaluations < 1:
+        raise CliError(f"--max-evaluations: need at least 1, got {args.max_evaluations}")
     if args.resume:
-        path = Path(args.resume)
-        if not path.is_file():
-            raise CliError(f"--resume: {args.resume}: no such checkpoint file")
-        run = OptimizationRun.from_state(path.read_bytes())
         if args.spec or args.thesis:
             raise CliError("--resume continues the checkpoint's own spec: give no SPEC or --thesis")
-    else:
-        if args.thesis == bool(args.spec):
-            raise CliError("give a SPEC.json or --thesis (not both)")
-        data = {"preset": "thesis"} if args.thesis else _read_json(args.spec, "SPEC")
-        algo = data.setdefault("algorithm", {}) if isinstance(data, dict) else {}
         for key in ("population", "generations", "seed"):
             if getattr(args, key) is not None:
-                algo[key] = getattr(args, key)
-        try:
-            spec = resolve_spec(data)
-        except ValidationError as e:
-            raise CliError(describe_validation_error(e)) from None
-        except (KeyError, TypeError) as e:
-            raise CliError(str(e).strip("'\"")) from None
-        if spec.algorithm.population * spec.algorithm.generations > args.max_evaluations:
-            raise CliError(f"algorithm: population × generations = "
-                           f"{spec.algorithm.population * spec.algorithm.generations} exceeds "
-                           f"--max-evaluations {args.max_evaluations}")
-        run = OptimizationRun(spec)
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise CliError(f"--out: {args.out} exists and is not a folder")
+                raise CliError(f"--{key}: a resumed run continues the checkpoint's own spec; give no --{key}")
+        run = _resume(args.resume)
+    else:
+        run = _new_run(args)
+    out = output_folder(args.out)
+    if args.dask_scheduler:
+        run.client = run.problem.client = _dask_client(args.dask_scheduler)
     res = run_optimization(run, out, progress=not args.quiet)
     rows = res.rows()
     last = res.history[-1] if res.history else {}
@@ -307,72 +390,149 @@ def cmd_optimize(args) -> int:
     return 0
 
 
+def _dask_client(address: str):
+    try:
+        from distributed import Client
+    except ImportError:
+        raise CliError("--dask-scheduler: needs dask.distributed (pip install smg-design[dask])") from None
+    try:
+        return Client(address, timeout=10)
+    except (OSError, TimeoutError, ValueError) as e:
+        raise CliError(f"--dask-scheduler: cannot connect to {address}: {e}") from None
+
+
 def _read_json(ref: str, what: str):
     path = Path(ref)
+    if path.is_dir():
+        raise CliError(f"{ref}: a folder, not a {what} file")
     if not path.is_file():
         raise CliError(f"{ref}: no such file")
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as e:
-        raise CliError(f"{ref}: invalid JSON at line {e.lineno} column {e.colno}: {e.msg}") from None
+    return read_json_file(ref)
+
+
+def _lease(seconds: float) -> float:
+    if not (math.isfinite(seconds) and 0 < seconds <= MAX_LEASE_SECONDS):
+        raise CliError(f"--lease-seconds: expected a number of seconds in (0, {MAX_LEASE_SECONDS:g}], got {seconds:g}")
+    return seconds
 
 
 def cmd_serve(args) -> int:
     from .service_cli import serve
 
-    if args.workers < 0:
-        raise CliError(f"--workers: need 0 or more, got {args.workers}")
-    return serve(args.db, args.workers, args.host, args.port, args.lease_seconds)
+    if not 0 <= args.workers <= MAX_WORKERS:
+        raise CliError(f"--workers: expected 0 to {MAX_WORKERS}, got {args.workers}")
+    if not 0 <= args.port <= 65535:
+        raise CliError(f"--port: expected a TCP port, 0 to 65535, got {args.port}")
+    return serve(args.db, args.workers, args.host, args.port, _lease(args.lease_seconds))
 
 
 def cmd_worker(args) -> int:
     import logging
 
+    _lease(args.lease_seconds)
+    from pydantic import ValidationError
+
+    from .settings import Settings
     from .worker import worker_loop
 
+    try:
+        settings = Settings.from_env(args.db)
+    except ValidationError as e:
+        err = e.errors()[0]
+        raise CliError(f"SMG_{'_'.join(map(str, err['loc'])).upper()}: {err['msg']}") from None
+    memory = settings.worker_memory_mb if args.memory_mb is None else (args.memory_mb or None)
+    if memory is not None and memory < 256:
+        raise CliError(f"--memory-mb: need 0 (no limit) or at least 256, got {memory}")
+    attempts = settings.max_attempts if args.max_attempts is None else args.max_attempts
+    if attempts < 1:
+        raise CliError(f"--max-attempts: need at least 1, got {attempts}")
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
-    worker_loop(args.db, args.lease_seconds, exit_when_idle=args.exit_when_idle, nice=args.nice)
+    worker_loop(settings.db_url, args.lease_seconds, exit_when_idle=args.exit_when_idle, nice=args.nice,
+                max_attempts=attempts, memory_mb=memory,
+                dask_scheduler=args.dask_scheduler or settings.dask_scheduler)
     return 0
+
+
+def server_url(server: str) -> str:
+    """`--server`: an http:// or https:// URL with a host (and no query or fragment)."""
+    hint = "an http:// or https:// URL such as http://127.0.0.1:8000"
+    if any(c.isspace() or not c.isprintable() for c in server):
+        raise CliError(f"--server: expected {hint}, got {server!r}")
+    try:
+        u = urllib.parse.urlsplit(server)
+        u.port  # noqa: B018 - raises ValueError for a port out of range
+    except ValueError as e:
+        raise CliError(f"--server: {server!r} is not a valid URL ({e})") from None
+    if u.scheme not in ("http", "https") or not u.hostname:
+        raise CliError(f"--server: expected {hint}, got {server!r}")
+    if u.query or u.fragment:
+        raise CliError(f"--server: {server!r}: give the server's address without a query or fragment")
+    return server
+
+
+def run_path(run_id: str, tail: str = "") -> str:
+    """The API path of a run: the id percent-encoded, so it always names one run."""
+    if not run_id:
+        raise CliError("run: empty run id")
+    return f"/runs/{urllib.parse.quote(run_id, safe='')}{tail}"
 
 
 def _client(args, method, path, body=None, raw=False):
     from .service_cli import client_request
 
+    server = server_url(args.server)
     try:
-        status, payload = client_request(args.server, method, path, body, args.token, raw)
+        status, payload = client_request(server, method, path, body, args.token, raw)
+    except TimeoutError:
+        raise CliError(f"--server: {server}: no answer in time") from None
     except ConnectionError as e:
         raise CliError(str(e)) from None
+    except (ValueError, http.client.HTTPException) as e:  # not JSON, or not HTTP
+        raise CliError(f"--server: {server}: not a valid answer ({type(e).__name__}: {e})") from None
     if status >= 400:
         err = payload.get("error", {}) if isinstance(payload, dict) else {}
-        raise CliError(f"server answered {status}: {err.get('message', payload)}")
+        raise CliError(f"server answered {status}: {err.get('message', payload) if isinstance(err, dict) else err}")
+    if not raw and not isinstance(payload, dict):
+        raise CliError(f"--server: {server}: not a valid answer (expected a JSON object)")
     return payload
 
 
 def cmd_submit(args) -> int:
     data = _read_json(args.spec, "SPEC")
     out = _client(args, "POST", "/runs", data)
-    print(json.dumps(out) if args.json else f"queued run {out['id']} ({args.server.rstrip('/')}{out['url']})")
+    print(json.dumps(out) if args.json else f"queued run {out.get('id')} ({args.server.rstrip('/')}{out.get('url')})")
     return 0
 
 
+def _run_line(out: dict) -> str:
+    hv = out.get("hypervolume")
+    hv = f"{hv:.6g}" if isinstance(hv, (int, float)) else hv
+    return (f"run {out.get('id')} ({out.get('name')}): {out.get('status')}, generation "
+            f"{out.get('generation')}/{out.get('generations')}, {out.get('evaluations')} evaluations, "
+            f"hypervolume {hv}" + (f"; error: {out['error']}" if out.get("error") else ""))
+
+
 def cmd_status(args) -> int:
-    out = _client(args, "GET", f"/runs/{args.run}")
-    if args.json:
-        print(json.dumps(out, indent=1))
-    else:
-        hv = out.get("hypervolume")
-        print(f"run {out['id']} ({out['name']}): {out['status']}, generation {out['generation']}/{out['generations']}, "
-              f"{out['evaluations']} evaluations, hypervolume {hv if hv is None else f'{hv:.6g}'}"
-              + (f"; error: {out['error']}" if out.get("error") else ""))
+    out = _client(args, "GET", run_path(args.run))
+    print(json.dumps(out, indent=1) if args.json else _run_line(out))
+    return 0
+
+
+def cmd_cancel(args) -> int:
+    out = _client(args, "POST", run_path(args.run, "/cancel"))
+    print(json.dumps(out, indent=1) if args.json else f"cancel requested: {_run_line(out)}")
     return 0
 
 
 def cmd_download(args) -> int:
-    payload = _client(args, "GET", f"/runs/{args.run}/front?format={args.format}", raw=True)
+    payload = _client(args, "GET", run_path(args.run, f"/front?format={args.format}"), raw=True)
     if args.output:
-        Path(args.output).write_bytes(payload)
+        try:
+            Path(args.output).write_bytes(payload)
+        except OSError as e:
+            raise CliError(f"--output: {args.output}: cannot write ({e.strerror or e})") from None
     else:
-        sys.stdout.write(payload.decode())
+        sys.stdout.write(payload.decode("utf-8", errors="replace"))
     return 0
 
 
@@ -383,6 +543,8 @@ def cmd_stiffness(args) -> int:
         raise CliError("--cycle and --pose: give one or the other")
     if args.cycle is not None and args.cycle < 2:
         raise CliError(f"--cycle: need at least 2 samples, got {args.cycle}")
+    if args.cycle is not None and args.cycle > MAX_CYCLE_SAMPLES:
+        raise CliError(f"--cycle: at most {MAX_CYCLE_SAMPLES} samples, got {args.cycle}")
     rows = stiffness_results(design, poses, args.cycle)
     warnings = construction_warnings(design)
     if args.json:
@@ -409,7 +571,8 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("stiffness", help="6×6 Cartesian stiffness and indices of one design")
     s.add_argument("design", help="design JSON (interchange format) or preset name, e.g. 'reference'")
     s.add_argument("--pose", action="append", metavar="x,y,z,phi", help="pose of P (m, rad); repeatable")
-    s.add_argument("--cycle", type=int, metavar="N", help="N samples of the design's test cycle instead")
+    s.add_argument("--cycle", type=int, metavar="N",
+                   help=f"N samples of the design's test cycle instead (2 to {MAX_CYCLE_SAMPLES})")
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=cmd_stiffness)
     fq = sub.add_parser("frequencies", help="natural frequencies of one design at given poses")
@@ -421,7 +584,8 @@ def build_parser() -> argparse.ArgumentParser:
     an = sub.add_parser("analyze", help="all analyses along the test cycle: plots, CSV and JSON")
     an.add_argument("design", help="design JSON or preset name")
     an.add_argument("--out", required=True, help="output folder (created)")
-    an.add_argument("--samples", type=int, default=101, help="instants along the cycle (default 101)")
+    an.add_argument("--samples", type=int, default=101,
+                    help=f"instants along the cycle (default 101, at most {MAX_ANALYSIS_SAMPLES})")
     an.add_argument("--json", action="store_true", help="print the summary as JSON")
     an.set_defaults(func=cmd_analyze)
     op = sub.add_parser("optimize", help="NSGA-II over the design space: Pareto front, history, plot")
@@ -431,25 +595,33 @@ def build_parser() -> argparse.ArgumentParser:
     op.add_argument("--population", type=int, help="override the population size")
     op.add_argument("--generations", type=int, help="override the number of generations")
     op.add_argument("--seed", type=int, help="override the seed")
-    op.add_argument("--resume", metavar="CHECKPOINT", help="continue from a checkpoint.pkl")
+    op.add_argument("--resume", metavar="CHECKPOINT", help="continue from a checkpoint.json written to an --out folder")
     op.add_argument("--max-evaluations", type=int, default=10_000_000, help="refuse larger runs")
     op.add_argument("--quiet", action="store_true", help="no progress bar")
+    op.add_argument("--dask-scheduler", metavar="ADDRESS", help="evaluate each population on this "
+                                                                "dask.distributed scheduler")
     op.set_defaults(func=cmd_optimize)
     sv = sub.add_parser("serve", help="the REST API, N worker processes and the reaper")
     sv.add_argument("--db", help="SQLAlchemy URL (default: sqlite:///smg-runs.sqlite in this folder)")
-    sv.add_argument("--workers", type=int, default=1)
+    sv.add_argument("--workers", type=int, default=1, help=f"worker processes, 0 to {MAX_WORKERS} (default 1)")
     sv.add_argument("--host", default="127.0.0.1")
-    sv.add_argument("--port", type=int, default=8000)
-    sv.add_argument("--lease-seconds", type=float, default=30.0)
+    sv.add_argument("--port", type=int, default=8000, help="TCP port, 0 to 65535 (default 8000)")
+    sv.add_argument("--lease-seconds", type=float, default=30.0, help="a run's lease, > 0 (default 30)")
     sv.set_defaults(func=cmd_serve)
     wk = sub.add_parser("worker", help="a worker executing queued runs from the database")
     wk.add_argument("--db", help="SQLAlchemy URL (default: sqlite:///smg-runs.sqlite)")
     wk.add_argument("--lease-seconds", type=float, default=30.0)
     wk.add_argument("--exit-when-idle", action="store_true", help="stop when the queue is empty")
     wk.add_argument("--nice", type=int, default=10, help="lower the worker's scheduling priority (default 10)")
+    wk.add_argument("--max-attempts", type=int, help="worker deaths a run may cause before it is failed "
+                                                     "(default $SMG_MAX_ATTEMPTS or 3)")
+    wk.add_argument("--memory-mb", type=int, help="this worker's address-space limit, 0 for none "
+                                                  "(default $SMG_WORKER_MEMORY_MB or 4096)")
+    wk.add_argument("--dask-scheduler", metavar="ADDRESS", help="evaluate on this dask.distributed scheduler "
+                                                                "(default $SMG_DASK_SCHEDULER)")
     wk.set_defaults(func=cmd_worker)
     for name, helptext in (("submit", "queue a run spec on a server"), ("status", "a run's status"),
-                           ("download", "a run's Pareto front")):
+                           ("download", "a run's Pareto front"), ("cancel", "cancel a queued or running run")):
         c_ = sub.add_parser(name, help=helptext)
         if name == "submit":
             c_.add_argument("spec", help="run spec JSON")
@@ -458,10 +630,12 @@ def build_parser() -> argparse.ArgumentParser:
         if name == "download":
             c_.add_argument("--format", choices=("csv", "json"), default="csv")
             c_.add_argument("--output", "-o", help="write to this file instead of standard output")
-        c_.add_argument("--server", default=os.environ.get("SMG_SERVER", "http://127.0.0.1:8000"))
+        c_.add_argument("--server", default=os.environ.get("SMG_SERVER", "http://127.0.0.1:8000"),
+                        help="the server's http(s) URL (default: $SMG_SERVER or http://127.0.0.1:8000)")
         c_.add_argument("--token", help="API token (default: $SMG_API_TOKEN)")
         c_.add_argument("--json", action="store_true")
-        c_.set_defaults(func={"submit": cmd_submit, "status": cmd_status, "download": cmd_download}[name])
+        c_.set_defaults(func={"submit": cmd_submit, "status": cmd_status, "download": cmd_download,
+                              "cancel": cmd_cancel}[name])
     c = sub.add_parser("constructions", help="the Π-joint construction presets: clamped stiffness and mass")
     c.add_argument("--design", help="base design (default: the reference design)")
     c.add_argument("--json", action="store_true", help="print JSON")
@@ -485,6 +659,16 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except BrokenPipeError:
         return 1
+    except OSError as e:  # a file named on the command line that cannot be read or written
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"error: {where}{e.strerror or e}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print("error: out of memory (ask for fewer samples, poses or evaluations)", file=sys.stderr)
+        return 2
+    except RecursionError:
+        print("error: input nested too deeply", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

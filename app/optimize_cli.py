@@ -3,8 +3,9 @@
 Files in --out: `front.csv` (one row per front member: design parameters, objectives in
 natural units, constraint values, sii), `front.json` (the same, the spec, the hypervolume
 reference point and the history), `history.csv` (per generation), `pareto.png` (κ_t
-against κ_r, SII as colour, the reference design marked) and `checkpoint.pkl` every
-`checkpoint_every` generations (resume with --resume).  Every file is written to a
+against κ_r, SII as colour, the reference design marked) and `checkpoint.json` every
+`checkpoint_every` generations and at the end (resume with ``--resume DIR/checkpoint.json``;
+a data-only JSON document, see optimizer.checkpoint).  Every file is written to a
 temporary name and renamed, so nothing is left half-written.
 """
 
@@ -20,7 +21,10 @@ from optimizer.evaluation import objective_label
 from .files import atomic_write, json_safe
 from .plots import pareto_png
 
-__all__ = ["run_optimization", "write_results"]
+__all__ = ["run_optimization", "write_results", "CHECKPOINT_FILE"]
+
+#: The checkpoint's name in the output folder.
+CHECKPOINT_FILE = "checkpoint.json"
 
 
 def write_results(res: RunResult, out: Path, reference: dict) -> None:
@@ -66,9 +70,9 @@ def run_optimization(run: OptimizationRun, out: Path, progress: bool = True) -> 
         bar.set_postfix(evals=rec["evaluations"], hv=f"{rec['hypervolume']:.4g}", front=rec["non_dominated"])
 
     try:
-        res = run.run(on_gen, lambda state: atomic_write(out / "checkpoint.pkl", state))
+        res = run.run(on_gen, lambda state: atomic_write(out / CHECKPOINT_FILE, state))
     finally:
         bar.close()
-    atomic_write(out / "checkpoint.pkl", run.state())
+    atomic_write(out / CHECKPOINT_FILE, run.state())
     write_results(res, out, run.problem.ctx.reference)
     return res

@@ -1,29 +1,45 @@
-"""Workers: claim a run, execute it generation by generation, survive crashes.
+"""Workers: claim a run, execute it generation by generation, survive crashes and storage faults.
 
 A worker claims the oldest queued run (or one whose lease expired), resumes it from its
 last checkpoint if it has one, and after every generation writes the progress, the
 history record and the current front (and every `checkpoint_every` generations the
-checkpoint) in one transaction, renewing its lease.  A heartbeat thread renews the lease
-in between and notices a cancel request, honoured between generations.  An exception
-fails the run with its message; losing the lease (another worker reclaimed the run)
-stops this worker's work on it silently.
+checkpoint) in one transaction, renewing its lease; the same transaction tells it whether
+a cancel was asked, which it honours at once (between two generations).  A heartbeat
+thread renews the lease in between.
+
+What stops a run, and how:
+
+* an error of the run itself (an invalid spec, a refused checkpoint, out of memory under
+  the worker's memory limit): the run fails with a one-line reason (no internals);
+* a storage fault (database read-only, full, locked, gone): never the run's fault; the
+  worker keeps the run in memory and retries with exponential backoff until the store
+  answers again (or the worker is asked to stop: then the lease expires and the run is
+  resumed from its checkpoint by whichever worker claims it);
+* losing the lease (another worker reclaimed the run): this worker drops it silently;
+* the worker's parent (`smg serve`) dying: a worker started by `serve` notices within a
+  second and stops too (it would otherwise go on claiming runs beside the new server's).
 """
 
 from __future__ import annotations
 
+import functools
 import logging
 import os
+import re
 import signal
 import socket
 import threading
+import time
 import uuid
 
 from optimizer import OptimizationRun, RunSpec
+from optimizer.checkpoint import CheckpointError
 
 from .files import json_safe
-from .storage.store import RunStore, open_store
+from .storage.store import CANCEL, LOST, MAX_ATTEMPTS, RunStore, StorageUnavailable, open_store
 
-__all__ = ["worker_id", "execute_claim", "work_once", "worker_loop"]
+__all__ = ["worker_id", "execute_claim", "work_once", "worker_loop", "failure_reason", "limit_memory",
+           "Backoff"]
 
 log = logging.getLogger("smg.worker")
 
@@ -36,82 +52,205 @@ def _front_rows(run: OptimizationRun) -> list[dict]:
     return json_safe(run.result().rows())
 
 
-def execute_claim(store: RunStore, claim, worker: str, lease_seconds: float, should_stop=None) -> str:
+def failure_reason(e: BaseException) -> str:
+    """What failed, in one line, without memory addresses, file paths of the code or SQL."""
+    if isinstance(e, MemoryError):
+        limit = os.environ.get("SMG_WORKER_MEMORY_MB")
+        return ("out of memory: the run needs more memory than this worker may use"
+                + (f" ({limit} MB, SMG_WORKER_MEMORY_MB)" if limit else "")
+                + "; use a smaller population, evaluation.samples or evaluation.chunk")
+    if isinstance(e, CheckpointError):
+        return f"the run's checkpoint was refused: {e}"
+    text = (str(e).strip().splitlines() or [""])[0]
+    text = re.sub(r"0x[0-9a-fA-F]{4,}", "0x…", text)
+    text = re.sub(r"(/[\w.-]+){2,}/", "…/", text)
+    return f"{type(e).__name__}: {text}"[:300]
+
+
+class Backoff:
+    """Exponential waiting between retries: 0.2 s doubling up to `cap` seconds."""
+
+    def __init__(self, first: float = 0.2, cap: float = 5.0):
+        self.first, self.cap, self.delay = first, cap, first
+
+    def wait(self, stop: threading.Event | None = None) -> None:
+        (stop.wait if stop is not None else time.sleep)(self.delay)
+        self.delay = min(self.delay * 2, self.cap)
+
+    def reset(self) -> None:
+        self.delay = self.first
+
+
+def _until_stored(call, should_stop, what: str):
+    """`call()` retried with backoff while the store is unavailable; None if asked to stop."""
+    backoff = Backoff()
+    while True:
+        try:
+            return call()
+        except StorageUnavailable as e:
+            if should_stop():
+                return None
+            log.warning("%s: %s; retrying in %.1f s", what, e, backoff.delay)
+            backoff.wait()
+
+
+def execute_claim(store: RunStore, claim, worker: str, lease_seconds: float, should_stop=None, client=None) -> str:
     """Run a claimed run to its end (or cancel, failure, lost lease, or `should_stop()`, when
-    the run goes back to the queue); returns the outcome."""
+    the run goes back to the queue); returns the outcome.  `client`: a dask.distributed
+    Client from the operator's configuration, or None to evaluate in this process."""
+    should_stop = should_stop or (lambda: False)
     run_id = claim.run.id
     stop = threading.Event()
     keep = {"ok": True}
 
     def beat():
         while not stop.wait(max(lease_seconds / 3, 0.05)):
-            if not store.heartbeat(run_id, worker, lease_seconds):
-                keep["ok"] = False
+            try:
+                if not store.heartbeat(run_id, worker, lease_seconds):
+                    keep["ok"] = False
+            except StorageUnavailable:
+                pass  # the next beat, or the next generation's write, tries again
 
-    hb = threading.Thread(target=beat, daemon=True)
+    hb = threading.Thread(target=beat, daemon=True, name=f"heartbeat-{run_id[:8]}")
     hb.start()
+
+    def finish(status: str, error: str | None = None) -> str:
+        done = _until_stored(lambda: store.finish(run_id, worker, status, error), should_stop, f"run {run_id}")
+        return status if done else "lost"
+
     try:
-        if claim.checkpoint is not None:
-            run = OptimizationRun.from_state(claim.checkpoint)
-        else:
-            run = OptimizationRun(RunSpec.model_validate(claim.spec))
+        try:
+            if claim.checkpoint is not None:
+                run = OptimizationRun.from_state(claim.checkpoint, client=client)
+            else:
+                run = OptimizationRun(RunSpec.model_validate(claim.spec), client=client)
+        except Exception as e:  # noqa: BLE001 - whatever the stored spec or checkpoint holds
+            log.warning("run %s cannot start: %s", run_id, failure_reason(e))
+            return finish("failed", failure_reason(e))
         every = run.spec.checkpoint_every
         while not run.done:
-            if should_stop is not None and should_stop():
-                store.release(run_id, worker)
+            if should_stop():
+                _until_stored(lambda: store.release(run_id, worker), lambda: True, f"run {run_id}")
                 return "released"
             if not keep["ok"]:
-                info = store.get_run(run_id)
+                info = _until_stored(lambda: store.get_run(run_id), should_stop, f"run {run_id}")
                 if info is not None and info.cancel_requested and info.worker == worker:
-                    store.finish(run_id, worker, "cancelled")
-                    return "cancelled"
+                    return finish("cancelled")
                 return "lost"
-            rec = run.step()
+            rec = json_safe(run.step())
             ckpt = run.state() if (run.generation % every == 0 or run.done) else None
-            if not store.record_generation(run_id, worker, lease_seconds, rec, _front_rows(run), ckpt):
+            front = _front_rows(run)
+            outcome = _until_stored(functools.partial(store.record_generation, run_id, worker, lease_seconds, rec,
+                                                      front, ckpt), should_stop, f"run {run_id}")
+            if outcome in (None, LOST):
                 return "lost"
-        store.finish(run_id, worker, "succeeded")
-        return "succeeded"
-    except Exception as e:  # the run fails, the worker goes on
-        log.exception("run %s failed", run_id)
-        store.finish(run_id, worker, "failed", f"{type(e).__name__}: {e}")
-        return "failed"
+            if outcome == CANCEL:
+                return finish("cancelled")
+        return finish("succeeded")
+    except Exception as e:  # noqa: BLE001 - the run fails, the worker goes on
+        log.warning("run %s failed: %s", run_id, failure_reason(e), exc_info=not isinstance(e, MemoryError))
+        return finish("failed", failure_reason(e))
     finally:
         stop.set()
         hb.join(timeout=5)
 
 
-def work_once(store: RunStore, worker: str, lease_seconds: float, should_stop=None) -> str | None:
+def work_once(store: RunStore, worker: str, lease_seconds: float, should_stop=None, max_attempts: int = MAX_ATTEMPTS,
+              client=None) -> str | None:
     """Claim and execute one run; None when the queue is empty."""
-    claim = store.claim(worker, lease_seconds)
+    claim = store.claim(worker, lease_seconds, max_attempts)
     if claim is None:
         return None
-    return execute_claim(store, claim, worker, lease_seconds, should_stop)
+    return execute_claim(store, claim, worker, lease_seconds, should_stop, client)
+
+
+def limit_memory(megabytes: int | None) -> None:
+    """Cap this process's address space, so that a run too large for the machine fails as a
+    run (MemoryError) instead of taking the host down."""
+    if not megabytes:
+        return
+    import resource
+
+    limit = int(megabytes) * 1024 * 1024
+    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    if hard != resource.RLIM_INFINITY:
+        limit = min(limit, hard)
+    resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+
+
+def _die_with_parent() -> None:
+    """Linux: SIGTERM this process when the thread that started it exits (prctl PDEATHSIG)."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGTERM, 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+def _dask_client(address: str | None):
+    if not address:
+        return None
+    from distributed import Client  # optional dependency: pip install smg-design[dask]
+
+    return Client(address)
 
 
 def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_seconds: float = 0.5,
-                max_runs: int | None = None, exit_when_idle: bool = False, nice: int = 10) -> int:
-    """Work until SIGTERM/SIGINT (or `max_runs` runs, or an empty queue with exit_when_idle).
+                max_runs: int | None = None, exit_when_idle: bool = False, nice: int = 10,
+                max_attempts: int = MAX_ATTEMPTS, parent_pid: int | None = None, memory_mb: int | None = None,
+                dask_scheduler: str | None = None) -> int:
+    """Work until SIGTERM/SIGINT (or `max_runs` runs, or an empty queue with exit_when_idle,
+    or the death of `parent_pid`).
 
     nice: the worker lowers its own scheduling priority by this much, so that an API
     process on the same machine keeps answering while the workers compute.
+    memory_mb: this worker's address-space limit (see `limit_memory`).
+    dask_scheduler: the operator's cluster address; runs are evaluated there.
     """
     if nice:
         try:
             os.nice(nice)
         except (AttributeError, OSError):
             pass
-    store = open_store(db_url)
-    me = worker_id()
+    limit_memory(memory_mb)
+    if parent_pid is not None:
+        _die_with_parent()
     stopping = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         try:
             signal.signal(sig, lambda *_: stopping.set())
         except ValueError:  # not the main thread
             pass
+
+    def should_stop() -> bool:
+        if parent_pid is not None and os.getppid() != parent_pid:
+            if not stopping.is_set():
+                log.warning("the server (pid %s) is gone: this worker stops", parent_pid)
+            stopping.set()
+        return stopping.is_set()
+
+    me = worker_id()
+    backoff = Backoff()
+    store = None
+    while store is None and not should_stop():
+        try:
+            store = open_store(db_url)
+        except StorageUnavailable as e:
+            log.warning("worker %s: %s; retrying in %.1f s", me, e, backoff.delay)
+            backoff.wait(stopping)
+    client = _dask_client(dask_scheduler)
     done = 0
-    while not stopping.is_set():
-        outcome = work_once(store, me, lease_seconds, stopping.is_set)
+    backoff.reset()
+    while not should_stop():
+        try:
+            outcome = work_once(store, me, lease_seconds, should_stop, max_attempts, client)
+        except StorageUnavailable as e:  # claiming failed: wait for the store, do not exit
+            log.warning("worker %s: %s; retrying in %.1f s", me, e, backoff.delay)
+            backoff.wait(stopping)
+            continue
+        backoff.reset()
         if outcome is None:
             if exit_when_idle:
                 break
@@ -123,5 +262,6 @@ def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_sec
         log.info("worker %s: run finished: %s", me, outcome)
         if max_runs is not None and done >= max_runs:
             break
+    if client is not None:
+        client.close()
     return done
-

@@ -22,9 +22,20 @@ from model.layup_encoding import LayupEncoding
 
 from .spec import DesignSpaceSpec
 
-__all__ = ["DesignSpace", "GEOMETRY_NAMES"]
+__all__ = ["DesignSpace", "GEOMETRY_NAMES", "parameter_columns"]
 
 GEOMETRY_NAMES = ("l0", "theta2", "theta3", "w_II", "a_II")
+#: the named parameters of `DesignSpace.describe`: geometry, then per Π-joint its construction
+DESCRIBED_GEOMETRY = ("l0", "theta2_deg", "theta3_deg", "w_II", "a_II", "a_I")
+DESCRIBED_CONSTRUCTION = ("kind", "members", "spacing", "offset", "size", "depth", "wall", "layup")
+
+
+def parameter_columns(spec: DesignSpaceSpec) -> list[str]:
+    """The keys of `DesignSpace.describe`'s rows for a design space."""
+    cols = list(DESCRIBED_GEOMETRY)
+    if spec.kind == "thesis+constructions":
+        cols += [f"{joint}_{n}" for joint in ("proximal", "distal") for n in DESCRIBED_CONSTRUCTION]
+    return cols
 
 
 def _encoding(joint: str, c) -> LayupEncoding:

@@ -27,7 +27,10 @@ from model.workspace import workspace_volume
 from .design_space import DesignSpace
 from .spec import OBJECTIVES, RunSpec
 
-__all__ = ["Evaluation", "evaluate_chunk", "objective_label", "reference_key", "Context"]
+__all__ = ["Evaluation", "evaluate_chunk", "objective_label", "reference_key", "Context", "front_columns"]
+
+#: the columns of a front row after the design parameters and the objectives
+EXTRA_COLUMNS = ("workspace_m3", "cycle_ok_fraction", "kappa_t_pose", "kappa_r_pose", "mass_kg", "sii")
 
 
 def objective_label(o) -> str:
@@ -120,6 +123,14 @@ class Context:
         return (c.workspace_min_ratio or 0.0) * self.reference["workspace"]
 
 
+def front_columns(spec: RunSpec) -> list[str]:
+    """The column names of the spec's front rows (`RunResult.rows`), known before any row is."""
+    from .design_space import parameter_columns
+
+    labels = [objective_label(o) for o in spec.objectives]
+    return parameter_columns(spec.design_space) + ["l2", "l3"] + labels + list(EXTRA_COLUMNS)
+
+
 def reference_key(o) -> str:
     """The key of an objective's value in `raw_values` and in the base design's reference."""
     return o.name if o.name in ("mass", "workspace") else f"{o.name}_{o.mode}"
@@ -138,8 +149,7 @@ def evaluate_chunk(ctx: Context, x) -> Evaluation:
     G = np.zeros((n, len(cons)))
     G[:, 0] = 1.0
     values = {objective_label(o): np.full(n, np.nan) for o in objs}
-    extra = {k: np.full(n, np.nan) for k in ("workspace_m3", "cycle_ok_fraction", "kappa_t_pose", "kappa_r_pose",
-                                              "mass_kg", "sii")}
+    extra = {k: np.full(n, np.nan) for k in EXTRA_COLUMNS}
     if batch is not None and len(index):
         raw = raw_values(spec, batch)
         ok = batch.valid & raw["pose_ok"]

@@ -1,16 +1,17 @@
 """The optimisation run: a pymoo batch Problem, NSGA-II in an ask/tell loop, history,
 checkpoints and the Pareto front (issue 5, items 1, 6–8).
 
-No I/O here: a checkpoint is bytes (`OptimizationRun.state`), which the caller stores;
-`OptimizationRun.from_state` resumes from them exactly (pymoo keeps its random generator
-in the algorithm, which the state pickles).  Distributed evaluation: give a
-`dask.distributed.Client` (or set `evaluation.dask_scheduler`); each population is split
-into the same fixed chunks as locally and the chunks evaluated on the cluster.
+No I/O here: a checkpoint is bytes (`OptimizationRun.state`, a data-only JSON document,
+see optimizer.checkpoint), which the caller stores; `OptimizationRun.from_state` rebuilds
+the algorithm from the checkpoint's spec and restores the population, counters and random
+generator, so the resumed run continues exactly like the uninterrupted one.
+Distributed evaluation: give a `dask.distributed.Client` (the caller's: a cluster
+address is the operator's configuration, never a field of the spec); each population is
+split into the same fixed chunks as locally and the chunks evaluated on the cluster.
 """
 
 from __future__ import annotations
 
-import pickle
 import time
 from dataclasses import dataclass, field
 
@@ -26,6 +27,7 @@ from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from model import preset
 
+from . import checkpoint
 from .design_space import DesignSpace
 from .evaluation import Context, Evaluation, evaluate_chunk, objective_label, reference_key
 from .spec import OBJECTIVES, RunSpec
@@ -124,10 +126,6 @@ class OptimizationRun:
     history: list[dict] = field(default_factory=list)
 
     def __post_init__(self):
-        if self.client is None and self.spec.evaluation.dask_scheduler:
-            from distributed import Client  # optional dependency: pip install smg-design[dask]
-
-            self.client = Client(self.spec.evaluation.dask_scheduler)
         self.problem = SMGProblem(self.spec, self.client)
         a = self.spec.algorithm
         self.algorithm = NSGA2(
@@ -203,23 +201,20 @@ class OptimizationRun:
 
     # -- checkpoints ---------------------------------------------------------------------
     def state(self) -> bytes:
-        """The run's complete state (algorithm with its random generator, history) as bytes."""
-        return pickle.dumps({"spec": self.spec.model_dump(mode="json"), "algorithm": self.algorithm,
-                             "history": self.history, "elapsed": self.elapsed}, protocol=pickle.HIGHEST_PROTOCOL)
+        """The run's complete state as a data-only checkpoint (optimizer.checkpoint): spec,
+        population, generation counters, random generator state, history, elapsed time."""
+        return checkpoint.encode(self)
 
     @classmethod
     def from_state(cls, data: bytes, client=None) -> OptimizationRun:
-        """Resume a run from :meth:`state` (the continuation equals the uninterrupted run)."""
-        st = pickle.loads(data)  # noqa: S301 - the project's own checkpoint
-        run = cls.__new__(cls)
-        run.spec = RunSpec.model_validate(st["spec"])
-        run.client = client
-        run.algorithm = st["algorithm"]
-        run.problem = run.algorithm.problem
-        run.problem.client = client
-        run.history = st["history"]
-        run.elapsed = st["elapsed"]
-        run._hv = HV(ref_point=hypervolume_reference(run.spec))
+        """Resume a run from :meth:`state` (the continuation equals the uninterrupted run):
+        the algorithm is rebuilt from the checkpoint's spec as for a new run, then its state
+        restored.  Raises `CheckpointError` (a ValueError) for anything but a valid checkpoint."""
+        ckpt = checkpoint.decode(data)
+        run = cls(ckpt.spec, client)
+        ckpt.restore(run.algorithm)
+        run.history = ckpt.history
+        run.elapsed = ckpt.elapsed
         return run
 
     # -- results -------------------------------------------------------------------------

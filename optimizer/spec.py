@@ -1,9 +1,11 @@
-"""The run specification of an optimisation (issue 5, item 5): pydantic, with a JSON schema.
+"""The run specification of an optimisation: pydantic, with a JSON schema.
 
 A spec may be as short as ``{"preset": "thesis", "algorithm": {"population": 40,
 "generations": 30, "seed": 1}}``: the named preset fills in the rest (fields given in the
 spec override the preset's, dictionaries merged key by key).  Validation errors carry the
-field path (`model.describe_validation_error`).
+field path (`model.describe_validation_error`).  Every number must be finite and every
+pair of bounds ordered; a spec names nothing of the server's (no cluster address, no
+path): where a run is evaluated is the operator's configuration.
 """
 
 from __future__ import annotations
@@ -26,8 +28,9 @@ OBJECTIVES = {
     "workspace": ("m³", +1),
 }
 
-_STRICT = ConfigDict(extra="forbid")
-Bounds = Annotated[list[float], Field(min_length=2, max_length=2)]
+_STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
+Bounds = Annotated[list[Annotated[float, Field(allow_inf_nan=False)]], Field(min_length=2, max_length=2)]
+IntBounds = Annotated[list[int], Field(min_length=2, max_length=2)]
 
 
 class _M(BaseModel):
@@ -47,19 +50,37 @@ class ConstructionSpace(_M):
 
     kinds: list[Literal["round", "rect_tube", "laminate_tube", "laminate_box"]] = Field(
         default_factory=lambda: ["round", "rect_tube", "laminate_tube", "laminate_box"], min_length=1)
-    members: Annotated[list[int], Field(min_length=2, max_length=2)] = Field(default_factory=lambda: [2, 4])
+    members: IntBounds = Field(default_factory=lambda: [2, 4])
     size: Bounds = Field(default_factory=lambda: [0.008, 0.08])
     depth: Bounds = Field(default_factory=lambda: [0.008, 0.08])
     wall: Bounds = Field(default_factory=lambda: [0.001, 0.006])
     offset: Bounds = Field(default_factory=lambda: [0.0, 0.06])
     spacing: Bounds = Field(default_factory=lambda: [0.03, 0.15])
-    plies: Annotated[list[int], Field(min_length=2, max_length=2)] = Field(default_factory=lambda: [1, 8])
+    plies: IntBounds = Field(default_factory=lambda: [1, 8])
     angles: list[Annotated[float, Field(ge=-90, le=90)]] = Field(default_factory=lambda: [0.0, 45.0, -45.0, 90.0],
-                                                                  min_length=1)
+                                                                  min_length=1, max_length=16)
     symmetric: bool = True
     balanced: bool = False
     isotropic_material: str = "al6061"
     ply_material: str = "ltm25"
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        for name in ("members", "size", "depth", "wall", "offset", "spacing", "plies"):
+            lo, hi = getattr(self, name)
+            if not lo <= hi:
+                raise ValueError(f"{name}: lower bound {lo} above the upper bound {hi}")
+            if name in ("members", "plies") and lo < 1:
+                raise ValueError(f"{name}: bounds must be at least 1")
+            if name in ("size", "depth", "wall", "spacing") and lo <= 0:
+                raise ValueError(f"{name}: bounds must be positive (m)")
+            if lo < 0:
+                raise ValueError(f"{name}: bounds must not be negative (m)")
+        if self.members[1] > 16 or self.plies[1] > 64:
+            raise ValueError("members: at most 16 per Π-joint; plies: at most 64")
+        if self.size[1] > 1.0 or self.depth[1] > 1.0 or self.spacing[1] > 2.0 or self.offset[1] > 1.0:
+            raise ValueError("size, depth and offset bounds are in metres (at most 1 m; spacing at most 2 m)")
+        return self
 
 
 class DesignSpaceSpec(_M):
@@ -114,14 +135,21 @@ class EvaluationSpec(_M):
     depend on where a chunk ran); dask_scheduler: an address to evaluate on a cluster."""
 
     samples: Annotated[int, Field(ge=2, le=10_000)] = 32
-    chunk: Annotated[int, Field(ge=1)] = 256
-    dask_scheduler: str | None = None
+    chunk: Annotated[int, Field(ge=1, le=100_000)] = 256
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_cluster_address(cls, data):
+        if isinstance(data, dict) and "dask_scheduler" in data:
+            raise ValueError("dask_scheduler: a cluster address is the server's configuration "
+                             "(SMG_DASK_SCHEDULER, smg worker --dask-scheduler), not part of a run spec")
+        return data
 
 
 class RunSpec(_M):
     """A complete optimisation run."""
 
-    name: str = "run"
+    name: Annotated[str, Field(max_length=200)] = "run"
     base_design: SMGDesign | Literal["reference"] = "reference"
     design_space: DesignSpaceSpec = Field(default_factory=DesignSpaceSpec)
     objectives: Annotated[list[ObjectiveSpec], Field(min_length=1, max_length=5)] = Field(
@@ -139,7 +167,22 @@ class RunSpec(_M):
             raise ValueError("objectives: the same objective is listed twice")
         if self.hypervolume_reference is not None and len(self.hypervolume_reference) != len(self.objectives):
             raise ValueError("hypervolume_reference: one value per objective")
+        if self.design_space.kind == "thesis+constructions":
+            self._materials_known()
         return self
+
+    def _materials_known(self) -> None:
+        from model.constructions import construction_materials
+
+        known = set(construction_materials())
+        if not isinstance(self.base_design, str):
+            known |= set(self.base_design.materials)
+        for joint in ("proximal", "distal"):
+            c = getattr(self.design_space, joint)
+            for key in ("isotropic_material", "ply_material"):
+                if getattr(c, key) not in known:
+                    raise ValueError(f"design_space.{joint}.{key}: unknown material {getattr(c, key)!r}; "
+                                     f"known: {sorted(known)}")
 
 
 #: Named presets (partial specs).  "thesis": the thesis's run (Ch. 5): NSGA-II, population
@@ -188,6 +231,8 @@ def resolve_spec(data: dict) -> RunSpec:
     data = dict(data)
     name = data.pop("preset", None)
     if name is not None:
+        if not isinstance(name, str):
+            raise KeyError(f"preset: must be the name of a run preset (a string); known: {sorted(PRESETS)}")
         if name not in PRESETS:
             raise KeyError(f"preset: unknown run preset {name!r}; known: {sorted(PRESETS)}")
         data = _merge(PRESETS[name], data)

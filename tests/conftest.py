@@ -56,3 +56,76 @@ def postgres_url():
     finally:
         _as_postgres(f"{bindir}/pg_ctl", "-D", data, "-m", "fast", "stop")
         shutil.rmtree(root, ignore_errors=True)
+
+
+# -- the web page in a real browser (tests/test_web_page.py, tests/test_web_xss.py) -------------
+
+CHROMIUM, CHROMEDRIVER = "/usr/bin/chromium", "/usr/bin/chromedriver"
+
+
+@pytest.fixture(scope="session")
+def browser_binaries():
+    """Debian's chromium and chromedriver, installed with apt-get on a fresh machine."""
+    if not (os.path.exists(CHROMIUM) and os.path.exists(CHROMEDRIVER)):
+        env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
+        subprocess.run(["apt-get", "update", "-qq"], check=True, env=env, capture_output=True)
+        subprocess.run(["apt-get", "install", "-y", "-qq", "chromium", "chromium-driver"], check=True, env=env,
+                       capture_output=True)
+    assert os.path.exists(CHROMIUM) and os.path.exists(CHROMEDRIVER)
+    return CHROMIUM, CHROMEDRIVER
+
+
+@pytest.fixture
+def chrome(browser_binaries, tmp_path):
+    """A factory of headless Chrome drivers (downloads into `downloads`); all quit afterwards."""
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    chromium, driver_path = browser_binaries
+    drivers, profiles = [], []
+
+    def make(downloads=None, network_log: bool = False):
+        downloads = downloads or tmp_path / "downloads"
+        os.makedirs(downloads, exist_ok=True)
+        profile = tempfile.mkdtemp(prefix="smg-chrome-")
+        profiles.append(profile)
+        opts = webdriver.ChromeOptions()
+        opts.binary_location = chromium
+        for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic",
+                     "--no-first-run", "--disable-background-networking", "--disable-component-update",
+                     "--disable-sync", f"--user-data-dir={profile}", "--window-size=1300,1000"):
+            opts.add_argument(flag)
+        opts.add_experimental_option("prefs", {"download.default_directory": str(downloads),
+                                               "download.prompt_for_download": False})
+        if network_log:
+            opts.set_capability("goog:loggingPrefs", {"performance": "ALL"})
+        driver = webdriver.Chrome(service=Service(driver_path), options=opts)
+        drivers.append(driver)
+        driver.execute_cdp_cmd("Page.setDownloadBehavior", {"behavior": "allow", "downloadPath": str(downloads)})
+        return driver
+
+    yield make
+    for d in drivers:
+        d.quit()
+    for p in profiles:
+        shutil.rmtree(p, ignore_errors=True)
+
+
+@pytest.fixture
+def web_server(monkeypatch):
+    """A context manager `web_server(db_url, cwd, token=None)`: `smg serve` without workers (the API
+    and the web page, tests/service_helpers.served) with that API token or none; yields the base URL."""
+    import contextlib
+
+    from service_helpers import served
+
+    @contextlib.contextmanager
+    def serve(url: str, cwd, token: str | None = None):
+        if token:
+            monkeypatch.setenv("SMG_API_TOKEN", token)
+        else:
+            monkeypatch.delenv("SMG_API_TOKEN", raising=False)
+        with served(url, 0, cwd) as (base, _proc):
+            yield base
+
+    return serve

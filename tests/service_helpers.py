@@ -37,6 +37,39 @@ def smg(*args, env=None, **kw) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "app.cli", *args], env=e, **kw)
 
 
+def children(pid: int) -> list[int]:
+    """The processes whose parent is `pid` (Linux /proc)."""
+    out = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid and fields[0] != "Z":
+                out.append(int(entry))
+    return out
+
+
+def alive(pid: int) -> bool:
+    """Whether `pid` is a running (not zombie) process."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def rss_mb(pid: int) -> float:
+    """Resident memory of a process, MB."""
+    with open(f"/proc/{pid}/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    raise ValueError(f"no VmRSS for {pid}")
+
+
 def http_ok(url: str) -> bool:
     try:
         with urllib.request.urlopen(url, timeout=2) as r:
@@ -46,11 +79,12 @@ def http_ok(url: str) -> bool:
 
 
 @contextlib.contextmanager
-def served(url: str, workers: int, cwd, lease_seconds: float = 10.0):
-    """`smg serve` on a free port for the duration of the block: yields (base URL, process)."""
+def served(url: str, workers: int, cwd, lease_seconds: float = 10.0, env: dict | None = None):
+    """`smg serve` on a free port for the duration of the block: yields (base URL, process);
+    `env`: extra environment variables (the operator's settings, SMG_…)."""
     port = free_port()
     proc = smg("serve", "--db", url, "--workers", str(workers), "--port", str(port), "--lease-seconds",
-               str(lease_seconds), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=cwd)
+               str(lease_seconds), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=cwd, env=env)
     base = f"http://127.0.0.1:{port}"
     try:
         wait_until(lambda: http_ok(base + "/health"), 60, what="the server")

@@ -170,7 +170,7 @@ def test_cli_optimize_and_resume(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["optimize", str(spec), "--out", str(out), "--quiet"]) == 0
     files = {p.name for p in out.iterdir()}
-    assert {"front.csv", "front.json", "history.csv", "pareto.png", "checkpoint.pkl"} <= files
+    assert {"front.csv", "front.json", "history.csv", "pareto.png", "checkpoint.json"} <= files
     assert not any(name.endswith(".tmp") for name in files)
     rows = list(csv.DictReader((out / "front.csv").open()))
     assert rows and {"l0", "l2", "l3", "w_II", "a_II", "kappa_t", "kappa_r", "sii"} <= set(rows[0])
@@ -179,7 +179,7 @@ def test_cli_optimize_and_resume(tmp_path, capsys):
     doc = json.loads((out / "front.json").read_text())
     assert doc["hypervolume_reference"] == [0.0, 0.0]
     capsys.readouterr()
-    assert main(["optimize", "--resume", str(out / "checkpoint.pkl"), "--out", str(tmp_path / "again"),
+    assert main(["optimize", "--resume", str(out / "checkpoint.json"), "--out", str(tmp_path / "again"),
                  "--quiet"]) == 0  # a finished run resumes to the same results
     assert (tmp_path / "again" / "front.csv").read_text() == (out / "front.csv").read_text()
 

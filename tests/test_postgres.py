@@ -30,7 +30,7 @@ def test_api_and_worker_on_postgres(postgres_url):
     assert client.get(f"/runs/{run_id}").json()["status"] == "succeeded"
     assert len(client.get(f"/runs/{run_id}/front").json()["front"]) > 0
     with store.engine.connect() as c:
-        assert c.execute(text("select version_num from alembic_version")).scalar() == "0001"
+        assert c.execute(text("select version_num from alembic_version")).scalar() == "0002"
 
 
 def test_skip_locked_claims_do_not_wait(postgres_url):
@@ -63,3 +63,26 @@ def test_four_workers_on_postgres_execute_each_run_once(postgres_url):
     infos = [store.get_run(i) for i in ids]
     assert all(i.status == "succeeded" and i.attempts == 1 for i in infos), [(i.status, i.attempts) for i in infos]
     assert open_store(postgres_url).count("succeeded") == 12
+
+
+def test_the_queue_limit_holds_under_concurrency_on_postgres(postgres_url):
+    """Concurrent inserts serialise on an advisory lock: never more than max_queued."""
+    from app.storage import QueueFull
+
+    store = _reset(postgres_url)
+    spec = resolve_spec(TINY).model_dump(mode="json")
+    results = []
+
+    def submit():
+        try:
+            store.create_run(spec, "r", 3, max_queued=4)
+            results.append("ok")
+        except QueueFull:
+            results.append("full")
+
+    threads = [threading.Thread(target=submit) for _ in range(16)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert results.count("ok") == 4 and store.count("queued") == 4

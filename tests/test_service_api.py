@@ -51,7 +51,7 @@ def test_listing_cancel_delete(service):
     assert client.get("/runs").json()["total"] == 3
     page = client.get("/runs?limit=2&offset=0").json()
     assert len(page["runs"]) == 2 and page["total"] == 3
-    assert client.post(f"/runs/{ids[0]}/cancel").json()["status"] == "cancelled"
+    assert client.post(f"/runs/{ids[0]}/cancel", json={}).json()["status"] == "cancelled"
     assert client.get("/runs?status=cancelled").json()["total"] == 1
     assert client.get("/runs?status=queued").json()["total"] == 2
     assert client.delete(f"/runs/{ids[1]}").status_code == 204
@@ -98,7 +98,7 @@ def test_token_required_on_mutating_endpoints(tmp_path):
     ok = client.post("/runs", json=TINY, headers={"Authorization": "Bearer s3cret"})
     assert ok.status_code == 201
     run_id = ok.json()["id"]
-    assert client.post(f"/runs/{run_id}/cancel").status_code == 401
+    assert client.post(f"/runs/{run_id}/cancel", json={}).status_code == 401
     assert client.delete(f"/runs/{run_id}", headers={"Authorization": "Bearer wrong"}).status_code == 401
     assert client.get(f"/runs/{run_id}").status_code == 200  # reading needs no token
 
@@ -119,7 +119,9 @@ def test_evaluate_presets_health_page(service):
     assert "thesis" in client.get("/presets").json()["runs"]
     assert client.get("/health").json()["status"] == "ok"
     page = client.get("/")
-    assert page.status_code == 200 and "<svg" in page.text and "http" not in page.text.split("<script>")[1]
+    assert page.status_code == 200 and "<svg" in page.text and '<script src="/static/app.js"' in page.text
+    script = client.get("/static/app.js").text
+    assert "fetch(" in script and "://" not in script.replace("http://www.w3.org/2000/svg", "")  # nothing external
     schema = client.get("/openapi.json").json()
     assert "/runs/{run_id}/front" in schema["paths"]
 
@@ -131,7 +133,7 @@ def test_schema_upgrade_keeps_an_existing_database(tmp_path):
     again = open_store(url)  # upgrading an up-to-date database is a no-op and keeps the data
     assert again.get_run(run.id).name == "keep"
     with again.engine.connect() as c:
-        assert c.exec_driver_sql("select version_num from alembic_version").scalar() == "0001"
+        assert c.exec_driver_sql("select version_num from alembic_version").scalar() == "0002"
         assert c.exec_driver_sql("pragma journal_mode").scalar() == "wal"
     assert json.loads(json.dumps(again.spec(run.id)))["algorithm"]["population"] == 8
 

@@ -1,5 +1,5 @@
 """Run storage: one interface (`RunStore`), SQLAlchemy models in `models`, any SQLAlchemy URL."""
 
-from .store import RunStore, SQLStore, open_store
+from .store import QueueFull, RunStore, SQLStore, StorageUnavailable, open_store
 
-__all__ = ["RunStore", "SQLStore", "open_store"]
+__all__ = ["RunStore", "SQLStore", "open_store", "StorageUnavailable", "QueueFull"]

@@ -56,6 +56,15 @@ class FrontMember(Base):
     row: Mapped[dict] = mapped_column(JSON)
 
 
+class ServiceProbe(Base):
+    """The row `/health` rewrites to prove that the database takes writes."""
+
+    __tablename__ = "service_probe"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=False)
+    probed_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
+
+
 class Checkpoint(Base):
     __tablename__ = "checkpoints"
 
