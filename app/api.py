@@ -33,7 +33,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from model import SMGDesign, describe_validation_error, evaluate_stiffness, preset
 from model.constructions import construction_presets
-from model.design import PRESETS as DESIGN_PRESETS
+from model.robots import ROBOT_PRESETS, any_preset, design_from_data
 from optimizer import PRESETS as RUN_PRESETS
 from optimizer import resolve_spec
 from optimizer.evaluation import front_columns
@@ -94,11 +94,13 @@ class EvaluateRequest(BaseModel):
     model_config = ConfigDict(extra="forbid", json_schema_extra={
         "examples": [{"preset": "reference", "poses": [[0.3, 0, 0.991, 0]]}]})
 
-    design: dict[str, Any] | None = Field(None, description="a design in the interchange format")
-    preset: str | None = Field(None, max_length=100, description="or a design preset name, e.g. 'reference'")
-    poses: Annotated[list[Annotated[list[_Finite], Field(min_length=4, max_length=4)]],
+    design: dict[str, Any] | None = Field(None, description="a design in the interchange format (an SMG, or a "
+                                                           "Delta with \"robot\": \"delta\")")
+    preset: str | None = Field(None, max_length=100, description="or a design preset name, e.g. 'reference', "
+                                                                 "'delta-reference'")
+    poses: Annotated[list[Annotated[list[_Finite], Field(min_length=3, max_length=4)]],
                      Field(min_length=1, max_length=1000)] | None \
-        = Field(None, description="poses [x, y, z, phi] (m, rad); default: the reference pose")
+        = Field(None, description="poses [x, y, z, phi] (m, rad; a Delta's [x, y, z]); default: the reference pose")
     cycle: Annotated[int, Field(ge=2, le=1001)] | None = Field(None, description="or N samples of the test cycle")
     frequencies: bool = True
     lumped: bool = False
@@ -342,15 +344,21 @@ def _evaluate(req: EvaluateRequest) -> dict:
         raise ApiError(422, "give poses or cycle, not both", "cycle")
     if req.design is not None:
         try:
-            design = SMGDesign.model_validate(req.design)
+            design = design_from_data(req.design)
         except ValidationError as e:
             msg = describe_validation_error(e).splitlines()[0]
             raise ApiError(422, f"design.{msg}", "design." + msg.split(":")[0]) from None
+        except ValueError as e:
+            raise ApiError(422, f"design.{e}", "design.robot") from None
     else:
         name = req.preset or "reference"
-        if name not in DESIGN_PRESETS:
-            raise ApiError(422, f"unknown design preset {name!r}", "preset")
-        design = preset(name)
+        if name not in ROBOT_PRESETS:
+            raise ApiError(422, f"unknown design preset {name!r}; known: {ROBOT_PRESETS}", "preset")
+        design = any_preset(name)
+    if not isinstance(design, SMGDesign):
+        return _evaluate_delta(design, req)
+    if req.poses is not None and any(len(p) != 4 for p in req.poses):
+        raise ApiError(422, "poses: an SMG pose is [x, y, z, phi]", "poses")
     poses = np.array(req.poses, dtype=float) if req.poses else None
     res = evaluate_stiffness(design, poses, cycle=req.cycle)
     freq = None
@@ -370,6 +378,30 @@ def _evaluate(req: EvaluateRequest) -> dict:
             "frequencies_hz": freq.frequencies_hz[0, i].tolist() if (freq is not None and ok) else None,
         })
     return {"design": design.name, "results": json_safe(out)}
+
+
+def _evaluate_delta(design, req: EvaluateRequest) -> dict:
+    """`_evaluate` for a Delta: the same rows; poses [x, y, z] (a fourth value must be 0)."""
+    from model.delta import delta_frequencies, delta_stiffness
+
+    if req.poses is not None and any(len(p) == 4 and p[3] != 0 for p in req.poses):
+        raise ApiError(422, "poses: a Delta's platform does not rotate; a fourth value (phi) must be 0", "poses")
+    poses = [p[:3] for p in req.poses] if req.poses else None
+    res = delta_stiffness(design, poses, cycle=req.cycle)
+    freq = delta_frequencies(design, poses, cycle=req.cycle, lumped=req.lumped) if req.frequencies else None
+    out = []
+    for i in range(res.poses.shape[1]):
+        ok = bool(res.ok[0, i])
+        out.append({
+            "pose": dict(zip(("x", "y", "z"), map(float, res.poses[0, i]))),
+            "reachable": ok, "reason": str(res.reason[0, i]) or None,
+            "K": res.K[0, i].tolist() if ok else None,
+            "kappa_t": float(res.kappa_t[0, i]) if ok else None,
+            "kappa_r": float(res.kappa_r[0, i]) if ok else None,
+            "theta": res.theta[0, i].tolist() if ok else None,
+            "frequencies_hz": freq.frequencies_hz[0, i].tolist() if (freq is not None and ok) else None,
+        })
+    return {"design": design.name, "robot": "delta", "results": json_safe(out)}
 
 
 def create_app(settings: Settings | None = None, store: RunStore | None = None) -> FastAPI:
@@ -397,7 +429,7 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
     def presets():
         """Design presets, run presets and Π-joint construction presets."""
         cons = {j: sorted(v) for j, v in construction_presets().items()}
-        return {"designs": sorted(DESIGN_PRESETS), "runs": {k: v for k, v in RUN_PRESETS.items()},
+        return {"designs": ROBOT_PRESETS, "runs": {k: v for k, v in RUN_PRESETS.items()},
                 "constructions": cons}
 
     @app.get("/health", tags=["health"])

@@ -37,7 +37,6 @@ from pydantic import ValidationError
 
 from model import SMGDesign, describe_validation_error, evaluate_stiffness, preset, stiffness_improvement_index
 from model.constructions import AXES, comparison_table, construction_materials, construction_warnings
-from model.design import PRESETS
 from model.laminate import PlyArrays, laminate
 from model.test_cycle import cycle_times
 
@@ -79,22 +78,35 @@ def read_json_file(ref: str):
         raise CliError(f"{ref}: invalid JSON: {e}") from None
 
 
-def load_design(ref: str) -> SMGDesign:
-    """A design from a JSON file, or a named preset when no such file exists."""
+def load_any_design(ref: str):
+    """A design of any family (an SMG or a Delta, by its "robot" field) from a JSON file, or
+    a named preset when no such file exists."""
+    from model.robots import ROBOT_PRESETS, any_preset, design_from_data
+
     path = Path(ref)
     if not path.exists():
-        if ref in PRESETS:
-            return preset(ref)
-        raise CliError(f"{ref}: no such file (and not a preset: {', '.join(sorted(PRESETS))})")
+        if ref in ROBOT_PRESETS:
+            return any_preset(ref)
+        raise CliError(f"{ref}: no such file (and not a preset: {', '.join(ROBOT_PRESETS)})")
     data = read_json_file(ref)
     if not isinstance(data, dict):
         raise CliError(f"{ref}: a design must be a JSON object")
     try:
-        return SMGDesign.model_validate(data)
+        return design_from_data(data)
     except ValidationError as e:
         raise CliError(describe_validation_error(e)) from None
+    except ValueError as e:
+        raise CliError(str(e)) from None
     except RecursionError:
         raise CliError(f"{ref}: nested too deeply") from None
+
+
+def load_design(ref: str) -> SMGDesign:
+    """An SMG design from a JSON file or a preset (for the commands that are SMG-only)."""
+    design = load_any_design(ref)
+    if not isinstance(design, SMGDesign):
+        raise CliError(f"{ref}: this command analyses SMG designs only (this is a {design.robot} design)")
+    return design
 
 
 def output_folder(arg: str, name: str = "--out") -> Path:
@@ -111,15 +123,38 @@ def output_folder(arg: str, name: str = "--out") -> Path:
     return out
 
 
-def parse_pose(text: str) -> tuple[float, float, float, float]:
+def parse_pose(text: str, translational: bool = False) -> tuple[float, ...]:
+    """`--pose x,y,z,phi` (m, rad); for a robot whose platform cannot turn (a Delta) `x,y,z`,
+    a fourth value, if given, must be 0."""
     parts = text.split(",")
     try:
         vals = tuple(float(p) for p in parts)
     except ValueError:
         vals = ()
+    if translational:
+        if len(vals) not in (3, 4) or not all(math.isfinite(v) for v in vals):
+            raise CliError(f"--pose: expected x,y,z (three finite numbers, m), got {text!r}")
+        if len(vals) == 4 and vals[3] != 0:
+            raise CliError(f"--pose: this robot's platform does not rotate; a fourth value must be 0, got {text!r}")
+        return vals[:3]
     if len(vals) != 4 or not all(math.isfinite(v) for v in vals):
         raise CliError(f"--pose: expected x,y,z,phi (four finite numbers, m and rad), got {text!r}")
     return vals  # type: ignore[return-value]
+
+
+def _negative_values_joined(argv: list[str]) -> list[str]:
+    """`--pose -0.05,0,0.8` as `--pose=-0.05,0,0.8`: argparse would read the value as an option."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a == "--pose" and i + 1 < len(argv) and argv[i + 1][:1] == "-" and argv[i + 1][1:2] in "0123456789.":
+            out.append(f"--pose={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
 
 
 def _num(x) -> float | None:
@@ -257,18 +292,24 @@ def cmd_laminate(args) -> int:
 def cmd_frequencies(args) -> int:
     from model.dynamics import natural_frequencies
 
-    design = load_design(args.design)
-    poses = [parse_pose(p) for p in (args.pose or [])]
-    res = natural_frequencies(design, np.array(poses) if poses else None, lumped=args.lumped)
-    rows = []
-    for i in range(res.poses.shape[1]):
-        ok = bool(res.ok[0, i])
-        rows.append({
-            "pose": dict(zip(("x", "y", "z", "phi"), map(float, res.poses[0, i]))),
-            "reachable": ok,
-            "frequencies_hz": [float(f) for f in res.frequencies_hz[0, i]] if ok else None,
-            "reason": str(res.reason[0, i]) or None,
-        })
+    design = load_any_design(args.design)
+    delta = not isinstance(design, SMGDesign)
+    poses = [parse_pose(p, delta) for p in (args.pose or [])]
+    if delta:
+        from .delta_cli import delta_frequency_rows
+
+        rows = delta_frequency_rows(design, poses, args.lumped)
+    else:
+        res = natural_frequencies(design, np.array(poses) if poses else None, lumped=args.lumped)
+        rows = []
+        for i in range(res.poses.shape[1]):
+            ok = bool(res.ok[0, i])
+            rows.append({
+                "pose": dict(zip(("x", "y", "z", "phi"), map(float, res.poses[0, i]))),
+                "reachable": ok,
+                "frequencies_hz": [float(f) for f in res.frequencies_hz[0, i]] if ok else None,
+                "reason": str(res.reason[0, i]) or None,
+            })
     if args.json:
         print(json.dumps(rows[0] if len(rows) == 1 else {"results": rows}, indent=1))
         return 0
@@ -276,7 +317,8 @@ def cmd_frequencies(args) -> int:
     print(f"design {design.name}: natural frequencies [Hz], motors locked, {mode}")
     for r in rows:
         p = r["pose"]
-        head = f"pose ({p['x']:.4f}, {p['y']:.4f}, {p['z']:.4f}) m, φ = {math.degrees(p['phi']):.2f}°:"
+        head = f"pose ({p['x']:.4f}, {p['y']:.4f}, {p['z']:.4f}) m" + (
+            f", φ = {math.degrees(p['phi']):.2f}°:" if "phi" in p else ":")
         if r["frequencies_hz"] is None:
             print(f"{head} {r['reason']}")
         else:
@@ -537,14 +579,28 @@ def cmd_download(args) -> int:
 
 
 def cmd_stiffness(args) -> int:
-    design = load_design(args.design)
-    poses = [parse_pose(p) for p in (args.pose or [])]
+    design = load_any_design(args.design)
+    delta = not isinstance(design, SMGDesign)
+    poses = [parse_pose(p, delta) for p in (args.pose or [])]
     if args.cycle is not None and poses:
         raise CliError("--cycle and --pose: give one or the other")
     if args.cycle is not None and args.cycle < 2:
         raise CliError(f"--cycle: need at least 2 samples, got {args.cycle}")
     if args.cycle is not None and args.cycle > MAX_CYCLE_SAMPLES:
         raise CliError(f"--cycle: at most {MAX_CYCLE_SAMPLES} samples, got {args.cycle}")
+    if delta:
+        from .delta_cli import delta_stiffness_rows, delta_table
+
+        rows = delta_stiffness_rows(design, poses, args.cycle)
+        if args.json:
+            print(json.dumps({"design": design.name, "robot": "delta", "warnings": [], "results": rows}, indent=1))
+        else:
+            print(f"design {design.name} (Delta): 6×6 Cartesian stiffness at the TCP (SI units; angles in degrees)")
+            print(delta_table(rows))
+            if len(rows) == 1 and rows[0]["K"] is not None:
+                print("K =")
+                print(np.array2string(np.array(rows[0]["K"]), precision=5, max_line_width=150))
+        return 0
     rows = stiffness_results(design, poses, args.cycle)
     warnings = construction_warnings(design)
     if args.json:
@@ -570,14 +626,16 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     s = sub.add_parser("stiffness", help="6×6 Cartesian stiffness and indices of one design")
     s.add_argument("design", help="design JSON (interchange format) or preset name, e.g. 'reference'")
-    s.add_argument("--pose", action="append", metavar="x,y,z,phi", help="pose of P (m, rad); repeatable")
+    s.add_argument("--pose", action="append", metavar="x,y,z[,phi]",
+                   help="pose of the TCP (m, rad; a Delta's is x,y,z); repeatable")
     s.add_argument("--cycle", type=int, metavar="N",
                    help=f"N samples of the design's test cycle instead (2 to {MAX_CYCLE_SAMPLES})")
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=cmd_stiffness)
     fq = sub.add_parser("frequencies", help="natural frequencies of one design at given poses")
     fq.add_argument("design", help="design JSON or preset name")
-    fq.add_argument("--pose", action="append", metavar="x,y,z,phi", help="pose of P (m, rad); repeatable")
+    fq.add_argument("--pose", action="append", metavar="x,y,z[,phi]",
+                    help="pose of the TCP (m, rad; a Delta's is x,y,z); repeatable")
     fq.add_argument("--lumped", action="store_true", help="lump half of each member's mass on its end bodies")
     fq.add_argument("--json", action="store_true", help="print JSON")
     fq.set_defaults(func=cmd_frequencies)
@@ -650,7 +708,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     try:
-        args = build_parser().parse_args(argv)
+        args = build_parser().parse_args(_negative_values_joined(sys.argv[1:] if argv is None else list(argv)))
         return args.func(args)
     except CliError as e:
         lines = str(e).splitlines() or ["unknown error"]

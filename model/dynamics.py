@@ -20,8 +20,8 @@ import numpy as np
 
 from .assembly import Assembly
 from .evaluate import Postures, pi_joints_at, postures
+from .inertia import generalized_eigh, point_mass_inertia, rigid_body_inertia
 from .kinematics import E_Z, limb_points
-from .screws import transfer
 from .smg_stiffness import limb_rotation, pi_joints_in_f0, robot_assembly
 
 __all__ = [
@@ -33,26 +33,6 @@ __all__ = [
     "FrequencyResult",
     "natural_frequencies",
 ]
-
-
-def rigid_body_inertia(mass, com, inertia, ref) -> np.ndarray:
-    """A rigid body's 6×6 inertia for SAD rates ``[ω; v_ref]`` referred to `ref`.
-
-    ``T = ½ (m |v_c|² + ωᵀ I_c ω)`` with ``[ω; v_c] = W [ω; v_ref]``, W = transfer(ref, c):
-    ``M_ref = Wᵀ diag(I_c, m 1) W``.  mass (...); com, ref (..., 3); inertia (..., 3, 3) at
-    the COM in F0.  Returns (..., 6, 6).
-    """
-    m = np.asarray(mass, dtype=float)
-    d = np.zeros(np.broadcast_shapes(m.shape, np.shape(inertia)[:-2]) + (6, 6))
-    d[..., :3, :3] = inertia
-    d[..., 3, 3] = d[..., 4, 4] = d[..., 5, 5] = m
-    w = transfer(ref, com)
-    return np.swapaxes(w, -1, -2) @ d @ w
-
-
-def point_mass_inertia(mass, point, ref) -> np.ndarray:
-    """A point mass at `point` as a 6×6 inertia referred to `ref`: (..., 6, 6)."""
-    return rigid_body_inertia(mass, point, np.zeros(np.shape(point)[:-1] + (3, 3)), ref)
 
 
 def _frame_inertia(rot, diag) -> np.ndarray:
@@ -117,20 +97,6 @@ def _lump_members(asm: Assembly, sub, pts) -> None:
                 ref = asm.bodies[body].ref
                 m6 = point_mass_inertia(half[:, None, :], centre[..., j, None, :] + off, ref[..., None, :])
                 asm.add_inertia(asm.bodies[body], m6.sum(axis=-3))
-
-
-def generalized_eigh(k, m, vectors: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
-    """Eigenpairs of ``K v = λ M v`` (M positive definite), batched: λ ascending (..., n)
-    and M-orthonormal modes (..., n, n) (columns; None unless `vectors`), via M = L Lᵀ,
-    L⁻¹ K L⁻ᵀ y = λ y."""
-    inv = np.linalg.inv(np.linalg.cholesky(m))
-    half = np.ascontiguousarray(np.swapaxes(inv @ k, -1, -2))  # (L⁻¹K)ᵀ = K L⁻ᵀ, K symmetric
-    a = inv @ half
-    a = 0.5 * (a + np.swapaxes(a, -1, -2))
-    if not vectors:
-        return np.linalg.eigvalsh(a), None
-    lam, y = np.linalg.eigh(a)
-    return lam, np.swapaxes(inv, -1, -2) @ y
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,159 @@
+"""The Delta's analyses (DELTA.md §4), batched over designs × poses, on the one engine:
+the 6×6 at the TCP and its indices (MODEL.md §5), the 24 natural frequencies, the test
+cycle without rotation (MODEL.md §7), the moving mass.
+
+Every pose that cannot be evaluated (out of reach, a mechanism) keeps NaN with a reason.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..inertia import generalized_eigh
+from ..stiffness_indices import stiffness_indices
+from ..structure import describe_mechanism
+from ..test_cycle import cycle_profile, cycle_times
+from .design import DeltaDesign
+from .kinematics import inverse_kinematics
+from .structure import ELBOWS, PLATFORM, DeltaBatch, delta_structure
+
+__all__ = ["DeltaStiffnessResult", "DeltaFrequencyResult", "delta_stiffness", "delta_frequencies",
+           "delta_cycle_poses", "delta_moving_mass", "as_delta_batch", "delta_poses"]
+
+
+def as_delta_batch(designs) -> DeltaBatch:
+    if isinstance(designs, DeltaBatch):
+        return designs
+    return DeltaBatch.from_designs([designs] if isinstance(designs, DeltaDesign) else list(designs))
+
+
+def delta_cycle_poses(reference_pose, n: int) -> np.ndarray:
+    """TCP positions along the MODEL.md §7 cycle without rotation: x = x_ref,
+    y = y_ref + y(t), z = z_ref − 0.025 w(t); reference_pose (..., 3) → (..., n, 3)."""
+    prof = cycle_profile(cycle_times(n))
+    ref = np.asarray(reference_pose, dtype=float)[..., None, :]
+    out = np.broadcast_to(ref, ref.shape[:-2] + (n, 3)).copy()
+    out[..., 1] += prof.y
+    out[..., 2] -= 0.025 * prof.w
+    return out
+
+
+def delta_poses(b: DeltaBatch, poses=None, cycle: int | None = None) -> np.ndarray:
+    """Poses (n_designs, n_poses, 3): given (shared (n, 3) or per design (nd, n, 3), a fourth
+    value must be 0), the cycle's, or the reference pose."""
+    nd = len(b)
+    if cycle is not None:
+        return delta_cycle_poses(b.reference_pose, cycle)
+    if poses is None:
+        return b.reference_pose[:, None, :]
+    p = np.asarray(poses, dtype=float)
+    if p.ndim == 1:
+        p = p[None, :]
+    if p.shape[-1] == 4:
+        if np.any(p[..., 3] != 0):
+            raise ValueError("poses: a Delta's platform does not rotate; a fourth value (φ) must be 0")
+        p = p[..., :3]
+    if p.shape[-1] != 3:
+        raise ValueError(f"poses: expected (x, y, z) per pose, got shape {p.shape}")
+    return np.broadcast_to(p, (nd,) + p.shape[-2:]) if p.ndim == 2 else p
+
+
+@dataclass(frozen=True)
+class DeltaStiffnessResult:
+    """Leading axes (n_designs, n_poses): poses (…, 3) m; K (…, 6, 6) SAD [θ; δ_P] → wrench
+    [n_P; f] in F0 at the TCP; kappa_t (N), kappa_r (N·m), lambda_min_k22 (N/m),
+    lambda_min_k11 (N·m/rad); theta (…, 3) upper-arm angles (rad, from the horizontal,
+    positive down); idle (…) idle freedoms left out (two per bar pair: six); ok, reason."""
+
+    names: list[str]
+    poses: np.ndarray
+    K: np.ndarray
+    kappa_t: np.ndarray
+    kappa_r: np.ndarray
+    lambda_min_k22: np.ndarray
+    lambda_min_k11: np.ndarray
+    theta: np.ndarray
+    idle: np.ndarray
+    ok: np.ndarray
+    reason: np.ndarray
+
+
+def _mechanism_reasons(structure, bad, reason) -> None:
+    """Name the unrestrained coordinate of each `bad` item (a singular condensation)."""
+    asm, _ = structure.assembly()
+    h = np.broadcast_to(asm.hessian(), bad.shape + (asm.size, asm.size))
+    keep = asm.indices(PLATFORM)
+    for idx in np.argwhere(bad):
+        item = tuple(idx)
+        reason[item] = describe_mechanism(h[item], keep, asm.names, asm.sizes)
+
+
+def delta_stiffness(designs, poses=None, *, cycle: int | None = None) -> DeltaStiffnessResult:
+    """The 6×6 at the TCP and its indices for Delta designs at poses (see `delta_poses`)."""
+    b = as_delta_batch(designs)
+    p = delta_poses(b, poses, cycle)
+    bb = b.with_pose_axes(1)
+    theta, reach = inverse_kinematics(bb.geometry, p)
+    safe = np.where(reach[..., None], theta, 0.0)
+    st = delta_structure(bb, p, safe)
+    k, idle = st.cartesian_stiffness(PLATFORM)
+    k = np.broadcast_to(k, p.shape[:-1] + (6, 6))
+    finite = np.all(np.isfinite(k), axis=(-1, -2))
+    ok = reach & finite
+    reason = np.full(ok.shape, "", dtype=object)
+    reason[~reach] = "pose out of reach (an upper arm and its bars cannot close the loop)"
+    if np.any(reach & ~finite):
+        _mechanism_reasons(st, reach & ~finite, reason)
+    k = np.where(ok[..., None, None], k, np.nan)
+    ind = stiffness_indices(k)
+    return DeltaStiffnessResult(b.names, p, k, ind.kappa_t, ind.kappa_r, ind.lambda_min_k22, ind.lambda_min_k11,
+                                np.where(ok[..., None], theta, np.nan), np.sum(idle, axis=-1), ok, reason)
+
+
+@dataclass(frozen=True)
+class DeltaFrequencyResult:
+    """frequencies_hz (n_designs, n_poses, 24), lowest first, in the coordinates of the
+    three elbow bodies (SAD at E_k) and the platform (at P); modes (…, 24, 24) M-normalised
+    columns or None; ok, reason as in the stiffness result."""
+
+    names: list[str]
+    poses: np.ndarray
+    frequencies_hz: np.ndarray
+    modes: np.ndarray | None
+    ok: np.ndarray
+    reason: np.ndarray
+
+
+def delta_frequencies(designs, poses=None, *, cycle: int | None = None, lumped: bool = False,
+                      modes: bool = False) -> DeltaFrequencyResult:
+    """Natural frequencies ``K v = ω² M v`` (massless members, or half of each member's mass
+    lumped at each end with `lumped`), in Hz, at poses (see `delta_poses`)."""
+    b = as_delta_batch(designs)
+    p = delta_poses(b, poses, cycle)
+    bb = b.with_pose_axes(1)
+    theta, reach = inverse_kinematics(bb.geometry, p)
+    st = delta_structure(bb, p, np.where(reach[..., None], theta, 0.0))
+    k, m, names = st.stiffness_and_mass(lumped)
+    assert names == [*ELBOWS, PLATFORM]
+    k = np.broadcast_to(k, p.shape[:-1] + k.shape[-2:])
+    m = np.broadcast_to(m, p.shape[:-1] + m.shape[-2:])
+    ok = reach & np.all(np.isfinite(k), axis=(-1, -2))
+    eye = np.eye(k.shape[-1])
+    lam, vec = generalized_eigh(np.where(ok[..., None, None], k, eye), np.where(ok[..., None, None], m, eye), modes)
+    freq = np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi)
+    reason = np.where(reach, np.where(ok, "", "singular stiffness (a mechanism)"),
+                      "pose out of reach (an upper arm and its bars cannot close the loop)").astype(object)
+    return DeltaFrequencyResult(b.names, p, np.where(ok[..., None], freq, np.nan),
+                                None if vec is None else np.where(ok[..., None, None], vec, np.nan), ok, reason)
+
+
+def delta_moving_mass(design: DeltaDesign) -> dict[str, float]:
+    """Moving masses (kg): elbows, platform, members (arms and bars), total."""
+    b = as_delta_batch(design)
+    arms = 3 * float(b.arm.mass_per_length[0] * b.geometry.upper_arm[0])
+    bars = 6 * float(b.bar.mass_per_length[0] * b.geometry.forearm[0])
+    elbows, platform = 3 * float(b.elbow_mass[0]), float(b.platform_mass[0])
+    return {"elbows": elbows, "platform": platform, "upper_arms": arms, "bars": bars,
+            "total": elbows + platform + arms + bars}

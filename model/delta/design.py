@@ -1,0 +1,125 @@
+"""The Delta robot's interchange format (DELTA.md §5): a pydantic model with field paths.
+
+``"robot": "delta"`` marks the family.  Materials and sections are those of MODEL.md §10
+(`model.design`); the elbow body's centre of mass is given from E_k with its principal
+inertias in the limb axes (u_k, t_k, e_z), the platform's from P_c = P − h e_z in F0's axes.
+"""
+
+from __future__ import annotations
+
+import json
+from functools import cache
+from importlib import resources
+from typing import Annotated, Literal
+
+from pydantic import Field, model_validator
+
+from ..design import (
+    SECTION_MATERIAL_KIND,
+    BodyData,
+    FiniteFloat,
+    Material,
+    NonNegFloat,
+    PositiveFloat,
+    Section,
+    _Model,
+)
+
+__all__ = ["DeltaDesign", "DeltaGeometry", "DELTA_PRESETS", "delta_preset"]
+
+
+class DeltaGeometry(_Model):
+    """DELTA.md §2 lengths (m): R, L_a, L_b, w, r, h."""
+
+    base_radius: PositiveFloat
+    upper_arm: PositiveFloat
+    forearm: PositiveFloat
+    bar_spacing: NonNegFloat
+    platform_radius: NonNegFloat
+    tool_offset: FiniteFloat = 0.0
+
+
+class MemberSection(_Model):
+    section: Section
+
+
+class Actuator(_Model):
+    """`stiffness`: the drive's torsional stiffness about t_k (N·m/rad), or null: rigid."""
+
+    stiffness: PositiveFloat | None = None
+
+
+class DeltaBodies(_Model):
+    elbow: BodyData
+    platform: BodyData
+
+
+class DeltaPose(_Model):
+    """A TCP position P = (x, y, z) in F0 (m, Z down); the platform never rotates."""
+
+    x: FiniteFloat
+    y: FiniteFloat
+    z: FiniteFloat
+
+    def as_tuple(self) -> tuple[float, float, float]:
+        return (self.x, self.y, self.z)
+
+
+class DeltaDesign(_Model):
+    """A complete Delta design (DELTA.md §5)."""
+
+    robot: Literal["delta"]
+    name: str = "delta"
+    description: str | None = None
+    geometry: DeltaGeometry
+    materials: Annotated[dict[str, Material], Field(min_length=1)]
+    upper_arm: MemberSection
+    forearm: MemberSection
+    actuator: Actuator = Field(default_factory=Actuator)
+    bodies: DeltaBodies
+    reference_pose: DeltaPose
+
+    @model_validator(mode="after")
+    def _sections_known(self):
+        for part in ("upper_arm", "forearm"):
+            sec = getattr(self, part).section
+            want = SECTION_MATERIAL_KIND[sec.kind]
+            if want is None:
+                raise ValueError(f"{part}.section: a matrix section is not supported for a Delta member "
+                                 "(its length changes with the design)")
+            if sec.material not in self.materials:
+                raise ValueError(f"{part}.section.material: unknown material {sec.material!r} "
+                                 f"(defined: {sorted(self.materials)})")
+            mat = self.materials[sec.material]
+            if mat.kind != want:
+                raise ValueError(f"{part}.section.material: section kind {sec.kind!r} needs an {want!r} material, "
+                                 f"{sec.material!r} is {mat.kind!r}")
+            if want == "ply":
+                wall = len(sec.layup) * mat.t
+                limit = sec.diameter if sec.kind == "laminate_tube" else min(sec.width_n, sec.depth_p)
+                if 2 * wall >= limit:
+                    raise ValueError(f"{part}.section.layup: wall {wall:.6g} m must be less than half the "
+                                     f"section ({limit} m)")
+        g = self.geometry
+        if g.forearm <= g.bar_spacing / 2:
+            raise ValueError("geometry.forearm: must be longer than half the bar spacing")
+        return self
+
+    def to_interchange(self) -> dict:
+        return self.model_dump(mode="json")
+
+
+@cache
+def _preset_text(filename: str) -> str:
+    return resources.files("model").joinpath("data", filename).read_text(encoding="utf-8")
+
+
+#: Named Delta presets: name -> data file under model/data.
+DELTA_PRESETS = {"delta-reference": "delta-reference.json"}
+
+
+def delta_preset(name: str = "delta-reference") -> DeltaDesign:
+    """A named Delta preset (a fresh copy)."""
+    if name not in DELTA_PRESETS:
+        raise KeyError(f"unknown Delta preset {name!r}; known: {sorted(DELTA_PRESETS)}")
+    return DeltaDesign.model_validate(json.loads(_preset_text(DELTA_PRESETS[name])))

@@ -1,0 +1,52 @@
+"""Rigid-body inertia for SAD rates and the generalized eigenproblem (thesis Ch. 4, (4.49)–(4.52)).
+
+Generic: any body, any robot.  A body's kinetic energy ``T = ½ u̇ᵀ M u̇`` with its SAD rate
+``u̇ = [ω; v_ref]`` referred to a reference point; natural frequencies from ``K v = ω² M v``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .screws import transfer
+
+__all__ = ["rigid_body_inertia", "point_mass_inertia", "generalized_eigh", "frame_inertia"]
+
+
+def rigid_body_inertia(mass, com, inertia, ref) -> np.ndarray:
+    """A rigid body's 6×6 inertia for SAD rates ``[ω; v_ref]`` referred to `ref`.
+
+    ``T = ½ (m |v_c|² + ωᵀ I_c ω)`` with ``[ω; v_c] = W [ω; v_ref]``, W = transfer(ref, c):
+    ``M_ref = Wᵀ diag(I_c, m 1) W``.  mass (...); com, ref (..., 3); inertia (..., 3, 3) at
+    the COM in F0.  Returns (..., 6, 6).
+    """
+    m = np.asarray(mass, dtype=float)
+    d = np.zeros(np.broadcast_shapes(m.shape, np.shape(inertia)[:-2]) + (6, 6))
+    d[..., :3, :3] = inertia
+    d[..., 3, 3] = d[..., 4, 4] = d[..., 5, 5] = m
+    w = transfer(ref, com)
+    return np.swapaxes(w, -1, -2) @ d @ w
+
+
+def point_mass_inertia(mass, point, ref) -> np.ndarray:
+    """A point mass at `point` as a 6×6 inertia referred to `ref`: (..., 6, 6)."""
+    return rigid_body_inertia(mass, point, np.zeros(np.shape(point)[:-1] + (3, 3)), ref)
+
+
+def frame_inertia(rot, diag) -> np.ndarray:
+    """R diag(I) Rᵀ: principal inertias (..., 3) in the frame with axes rot (..., 3, 3) as columns."""
+    return (rot * np.asarray(diag)[..., None, :]) @ np.swapaxes(rot, -1, -2)
+
+
+def generalized_eigh(k, m, vectors: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """Eigenpairs of ``K v = λ M v`` (M positive definite), batched: λ ascending (..., n)
+    and M-orthonormal modes (..., n, n) (columns; None unless `vectors`), via M = L Lᵀ,
+    L⁻¹ K L⁻ᵀ y = λ y."""
+    inv = np.linalg.inv(np.linalg.cholesky(m))
+    half = np.ascontiguousarray(np.swapaxes(inv @ k, -1, -2))  # (L⁻¹K)ᵀ = K L⁻ᵀ, K symmetric
+    a = inv @ half
+    a = 0.5 * (a + np.swapaxes(a, -1, -2))
+    if not vectors:
+        return np.linalg.eigvalsh(a), None
+    lam, y = np.linalg.eigh(a)
+    return lam, np.swapaxes(inv, -1, -2) @ y

@@ -1,0 +1,208 @@
+"""A robot's structure at a posture, on the one engine (MODEL.md §2, thesis (3.15)–(3.26)).
+
+Whatever the robot, once its kinematics has placed every part, its elastostatics is the
+same: rigid bodies (each with six SAD coordinates, or jointed to another body), flexible
+members (a 12×12 between two end plates) with a joint of any kind of Table 3.1 at each
+end, grounded springs (a gearbox's compliance), and the ground.  This module holds such a
+structure as batched arrays and computes from it, with :class:`model.assembly.Assembly`:
+
+* each member *articulated*: its end joints' freedoms β condensed within the member
+  (they belong to no other spring), giving a 12×12 between the two bodies' points;
+* the Cartesian stiffness at a body's reference point (the TCP), every other coordinate
+  condensed (3.40);
+* the elastodynamic stiffness and the mass matrix in the bodies' coordinates (4.12),
+  optionally with half of each member's mass lumped at each of its end points.
+
+**Idle freedoms.**  A member's end freedoms that let the member move while both bodies
+stay still and store no energy (the spin of a bar between two ball joints about its own
+axis) are exactly the null space of the member's β block: the block of a positive
+semidefinite matrix, so that the coupling to the bodies vanishes on it too.  They are
+recognised there (eigenvalues below 1e-10 of the block's largest) and left out (the
+condensation uses the pseudo-inverse on the range of the block): never a singular solve,
+never a NaN, and `idle` counts them per member.  A *mechanism* (a body that no spring
+holds) shows at the assembly: those items come out NaN, with the offending coordinate
+named by :func:`describe_mechanism`.
+
+Shapes: every array may carry leading batch axes ``...`` (designs × poses); they broadcast.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .assembly import Assembly, condense
+from .inertia import rigid_body_inertia
+from .screws import joint_screws
+
+__all__ = ["MemberEnd", "FlexibleMember", "RigidBody", "GroundedSpring", "Structure", "articulate",
+           "describe_mechanism", "GROUND", "IDLE_TOL"]
+
+GROUND = "ground"
+#: eigenvalues of a member's β block below this fraction of its largest are idle freedoms
+IDLE_TOL = 1e-10
+
+
+@dataclass
+class MemberEnd:
+    """A member's end: on `body` (or GROUND) at `point` (..., 3), through a joint of `kind`
+    (rigid, R, P, H, C, U, S, F) with axes as :func:`model.screws.joint_screws` takes them."""
+
+    body: str
+    point: np.ndarray
+    kind: str = "rigid"
+    axis: np.ndarray | None = None
+    axis2: np.ndarray | None = None
+    pitch: float = 0.0
+
+    def screws(self) -> np.ndarray:
+        """The joint's freedom screws referred to `point`: (..., 6, k)."""
+        if self.kind == "rigid":
+            return np.zeros(np.shape(self.point)[:-1] + (6, 0))
+        if self.kind == "S" and self.axis is None:  # a ball: any orthonormal frame
+            shape = np.shape(self.point)[:-1]
+            return np.broadcast_to(np.vstack([np.eye(3), np.zeros((3, 3))]), shape + (6, 3))
+        return joint_screws(self.kind, self.axis, self.axis2, self.pitch)
+
+
+@dataclass
+class FlexibleMember:
+    """A flexible member: `k` (..., 12, 12) in F0, each end's SAD referred to its point;
+    `mass` (...,) kg (for lumping)."""
+
+    name: str
+    k: np.ndarray
+    end_i: MemberEnd
+    end_j: MemberEnd
+    mass: np.ndarray | float = 0.0
+
+
+@dataclass
+class RigidBody:
+    """A rigid body: SAD referred to `ref` (..., 3); mass (kg), centre of mass (..., 3) and
+    inertia (..., 3, 3) about it in F0 axes.  `joint`: None for a free body (six
+    coordinates), or (parent, kind, axis, axis2) for a body joined to `parent` by a joint
+    through `ref` (its freedoms are the coordinates; all locked if `passive` is False)."""
+
+    name: str
+    ref: np.ndarray
+    mass: np.ndarray | float = 0.0
+    com: np.ndarray | None = None
+    inertia: np.ndarray | None = None
+    joint: tuple | None = None
+    passive: np.ndarray | bool | None = None
+
+
+@dataclass
+class GroundedSpring:
+    """A 6×6 spring (..., 6, 6) between `body`'s plate at `point` and the ground."""
+
+    body: str
+    point: np.ndarray
+    k: np.ndarray
+
+
+@dataclass
+class Structure:
+    """Bodies, members and grounded springs of one robot at its postures (see the module doc)."""
+
+    bodies: list[RigidBody]
+    members: list[FlexibleMember]
+    springs: list[GroundedSpring] = field(default_factory=list)
+
+    def body(self, name: str) -> RigidBody:
+        for b in self.bodies:
+            if b.name == name:
+                return b
+        raise KeyError(name)
+
+    def assembly(self, lumped: bool = False) -> tuple[Assembly, np.ndarray]:
+        """The engine assembly with every member articulated; and the idle-freedom count
+        per member (..., n_members)."""
+        asm = Assembly()
+        bodies = {GROUND: asm.ground()}
+        for b in self.bodies:
+            if b.joint is None:
+                bodies[b.name] = asm.free_body(b.name, b.ref)
+            else:
+                parent, kind, axis, axis2 = b.joint
+                s = joint_screws(kind, axis, axis2)
+                bodies[b.name] = asm.jointed_body(b.name, bodies[parent], b.ref, s, b.passive)
+        idle = []
+        for m in self.members:
+            k_art, n_idle = articulate(m)
+            asm.add_spring(k_art, asm.attach(bodies[m.end_i.body], m.end_i.point),
+                           asm.attach(bodies[m.end_j.body], m.end_j.point))
+            idle.append(n_idle)
+        for sp in self.springs:
+            asm.add_spring(sp.k, asm.attach(bodies[sp.body], sp.point))
+        for b in self.bodies:
+            if np.any(np.asarray(b.mass) > 0):
+                com = b.ref if b.com is None else b.com
+                inertia = np.zeros(np.shape(com)[:-1] + (3, 3)) if b.inertia is None else b.inertia
+                asm.add_inertia(bodies[b.name], rigid_body_inertia(b.mass, com, inertia, b.ref))
+        if lumped:
+            for m in self.members:
+                for end in (m.end_i, m.end_j):
+                    if end.body != GROUND and np.any(np.asarray(m.mass) > 0):
+                        body = bodies[end.body]
+                        z = np.zeros(np.shape(end.point)[:-1] + (3, 3))
+                        asm.add_inertia(body, rigid_body_inertia(0.5 * np.asarray(m.mass), end.point, z, body.ref))
+        shape = np.broadcast_shapes(*(np.shape(i) for i in idle)) if idle else ()
+        return asm, np.stack([np.broadcast_to(i, shape) for i in idle], axis=-1) if idle else np.zeros(shape + (0,))
+
+    def cartesian_stiffness(self, tcp_body: str) -> tuple[np.ndarray, np.ndarray]:
+        """The 6×6 at `tcp_body`'s reference point, every other coordinate condensed (3.40):
+        (K (..., 6, 6), NaN where the structure is a mechanism; idle counts)."""
+        asm, idle = self.assembly()
+        return asm.condensed(tcp_body), idle
+
+    def stiffness_and_mass(self, lumped: bool = False) -> tuple[np.ndarray, np.ndarray, list[str]]:
+        """K condensed to the free bodies' coordinates and M in them (4.12), with the
+        coordinate groups' names: (..., n, n) twice, n = 6 × free bodies."""
+        asm, _ = self.assembly(lumped)
+        free = [b.name for b in self.bodies if b.joint is None]
+        keep = asm.indices(*free)
+        return condense(asm.hessian(), keep), asm.mass_matrix()[..., keep[:, None], keep[None, :]], free
+
+
+def articulate(m: FlexibleMember) -> tuple[np.ndarray, np.ndarray]:
+    """A member's 12×12 between its end plates fixed to the bodies, its end joints' freedoms
+    condensed within it (idle ones left out, see the module doc): (k (..., 12, 12), idle (...))."""
+    k = np.asarray(m.k, dtype=float)
+    s_i, s_j = m.end_i.screws(), m.end_j.screws()
+    ni, nj = s_i.shape[-1], s_j.shape[-1]
+    shape = np.broadcast_shapes(k.shape[:-2], s_i.shape[:-2], s_j.shape[:-2])
+    if ni + nj == 0:
+        return np.broadcast_to(k, shape + (12, 12)), np.zeros(shape, dtype=int)
+    # u_plate = [u_i; u_j] + S β with S = diag(S_i, S_j) (3.17)
+    s = np.zeros(shape + (12, ni + nj))
+    s[..., :6, :ni] = s_i
+    s[..., 6:, ni:] = s_j
+    kb = k @ s  # (..., 12, nb)
+    b = np.swapaxes(s, -1, -2) @ kb  # the β block
+    lam, v = np.linalg.eigh(0.5 * (b + np.swapaxes(b, -1, -2)))
+    top = np.max(np.abs(lam), axis=-1, keepdims=True)
+    live = lam > IDLE_TOL * np.where(top > 0, top, 1.0)
+    inv = np.where(live, 1.0 / np.where(live, lam, 1.0), 0.0)
+    b_pinv = (v * inv[..., None, :]) @ np.swapaxes(v, -1, -2)
+    out = k - kb @ b_pinv @ np.swapaxes(kb, -1, -2)
+    out = 0.5 * (out + np.swapaxes(out, -1, -2))
+    return out, np.sum(~live, axis=-1)
+
+
+def describe_mechanism(h: np.ndarray, keep: np.ndarray, names: list[str], sizes: list[int]) -> str:
+    """For one singular item: which condensed coordinate no spring holds, e.g.
+    "elbow2 freedom 4 (δx)" (h (n, n) the Hessian, keep the kept indices)."""
+    n = h.shape[-1]
+    cond = np.setdiff1d(np.arange(n), keep)
+    kcc = h[np.ix_(cond, cond)]
+    lam, v = np.linalg.eigh(kcc)
+    mode = v[:, 0]
+    i = int(cond[np.argmax(np.abs(mode))])
+    off = np.cumsum([0] + sizes[:-1])
+    g = int(np.searchsorted(off, i, side="right") - 1)
+    local = i - int(off[g])
+    label = ("θx", "θy", "θz", "δx", "δy", "δz")[local] if sizes[g] == 6 else f"freedom {local + 1}"
+    return f"{names[g]} {label} is not held by any spring (a mechanism)"

@@ -1,0 +1,74 @@
+"""The generic structure layer: idle freedoms recognised and left out, real mechanisms
+reported with the offending freedom named (closed forms, no project numbers)."""
+
+import warnings
+
+import numpy as np
+
+from model.delta.analysis import as_delta_batch
+from model.delta.design import delta_preset
+from model.delta.kinematics import inverse_kinematics
+from model.delta.structure import PLATFORM, delta_structure
+from model.springs import beam_stiffness
+from model.structure import FlexibleMember, MemberEnd, RigidBody, Structure, articulate
+
+
+def _bar(a, b, ea=2.9e6, gj=40.0, ei=150.0):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    axis = (b - a) / np.linalg.norm(b - a)
+    z = np.cross(axis, [0.3, -0.2, 0.9])
+    z /= np.linalg.norm(z)
+    return beam_stiffness(np.linalg.norm(b - a), ea, gj, ei, ei, axis, z), axis
+
+
+def test_a_ball_jointed_bar_is_exactly_its_axial_spring():
+    """Between two bodies, a bar with balls at both ends stores energy only through its
+    elongation b·(δ_j − δ_i): the rank-one EA/L spring; its spin is the one idle freedom."""
+    a, b = np.array([0.1, -0.2, 0.3]), np.array([0.5, 0.4, 1.1])
+    ea = 2.9e6
+    k, axis = _bar(a, b, ea)
+    member = FlexibleMember("bar", k, MemberEnd("one", a, "S"), MemberEnd("two", b, "S"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        k_art, idle = articulate(member)
+        st = Structure([RigidBody("one", a), RigidBody("two", b)], [member])
+        asm, idles = st.assembly()
+        h = asm.hessian()
+    g = np.concatenate([np.zeros(3), -axis, np.zeros(3), axis])
+    exact = ea / np.linalg.norm(b - a) * np.outer(g, g)
+    assert int(idle) == 1 and idles.tolist() == [1]
+    assert np.all(np.isfinite(k_art)) and np.max(np.abs(k_art - exact)) < 1e-12 * np.max(np.abs(exact))
+    assert np.max(np.abs(h - exact)) < 1e-12 * np.max(np.abs(exact))  # bodies referred to the ball centres
+
+
+def test_a_bar_with_a_ball_and_a_clamp_keeps_its_bending():
+    """No idle freedom when one end is clamped: the member is then a cantilever pinned at the
+    other end, transverse stiffness 3EI/L³ at the ball (a closed form)."""
+    a, b = np.zeros(3), np.array([0.8, 0.0, 0.0])
+    ei = 150.0
+    k, _ = _bar(a, b, ei=ei)
+    k_art, idle = articulate(FlexibleMember("bar", k, MemberEnd("ground", a), MemberEnd("two", b, "S")))
+    assert int(idle) == 0
+    kjj = k_art[6:, 6:]
+    assert np.isclose(kjj[4, 4], 3 * ei / 0.8**3, rtol=1e-12, atol=0)
+    assert np.isclose(kjj[5, 5], 3 * ei / 0.8**3, rtol=1e-12, atol=0)
+    assert np.allclose(kjj[:3, :], 0, atol=1e-9)  # the ball transmits no moment
+
+
+def test_a_real_mechanism_is_reported_with_the_freedom_that_moves():
+    """The Delta without its first upper arm: elbow 1 hangs on its two bars only (four of its
+    six freedoms unrestrained): the condensation is singular and the elbow is named."""
+    b = as_delta_batch(delta_preset()).with_pose_axes(1)
+    p = np.array([[[0.0, 0.0, 0.75]]])
+    theta, _ = inverse_kinematics(b.geometry, p)
+    st = delta_structure(b, p, theta)
+    whole, _ = st.cartesian_stiffness(PLATFORM)
+    assert np.all(np.isfinite(whole))
+    st.members = [m for m in st.members if m.name != "arm1"]
+    k, _ = st.cartesian_stiffness(PLATFORM)
+    assert np.all(np.isnan(k))
+    from model.structure import describe_mechanism
+
+    asm, _ = st.assembly()
+    text = describe_mechanism(asm.hessian()[0, 0], asm.indices(PLATFORM), asm.names, asm.sizes)
+    assert text.startswith("elbow1 ") and "mechanism" in text
