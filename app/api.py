@@ -98,9 +98,10 @@ class EvaluateRequest(BaseModel):
                                                            "Delta with \"robot\": \"delta\")")
     preset: str | None = Field(None, max_length=100, description="or a design preset name, e.g. 'reference', "
                                                                  "'delta-reference'")
-    poses: Annotated[list[Annotated[list[_Finite], Field(min_length=3, max_length=4)]],
+    poses: Annotated[list[Annotated[list[_Finite], Field(min_length=3, max_length=6)]],
                      Field(min_length=1, max_length=1000)] | None \
-        = Field(None, description="poses [x, y, z, phi] (m, rad; a Delta's [x, y, z]); default: the reference pose")
+        = Field(None, description="poses [x, y, z, phi] (m, rad; a Delta's [x, y, z]; a described robot's of its "
+                                  "motion type); default: the reference pose")
     cycle: Annotated[int, Field(ge=2, le=1001)] | None = Field(None, description="or N samples of the test cycle")
     frequencies: bool = True
     lumped: bool = False
@@ -356,7 +357,7 @@ def _evaluate(req: EvaluateRequest) -> dict:
             raise ApiError(422, f"unknown design preset {name!r}; known: {ROBOT_PRESETS}", "preset")
         design = any_preset(name)
     if not isinstance(design, SMGDesign):
-        return _evaluate_delta(design, req)
+        return _evaluate_robot(design, req)
     if req.poses is not None and any(len(p) != 4 for p in req.poses):
         raise ApiError(422, "poses: an SMG pose is [x, y, z, phi]", "poses")
     poses = np.array(req.poses, dtype=float) if req.poses else None
@@ -380,28 +381,27 @@ def _evaluate(req: EvaluateRequest) -> dict:
     return {"design": design.name, "results": json_safe(out)}
 
 
-def _evaluate_delta(design, req: EvaluateRequest) -> dict:
-    """`_evaluate` for a Delta: the same rows; poses [x, y, z] (a fourth value must be 0)."""
-    from model.delta import delta_frequencies, delta_stiffness
+def _evaluate_robot(design, req: EvaluateRequest) -> dict:
+    """`_evaluate` for a Delta or a general description: the same rows, poses of the
+    platform's motion type ([x, y, z] for a translational platform; a fourth value must be 0)."""
+    from .robot_cli import frequency_rows, stiffness_rows
 
-    if req.poses is not None and any(len(p) == 4 and p[3] != 0 for p in req.poses):
-        raise ApiError(422, "poses: a Delta's platform does not rotate; a fourth value (phi) must be 0", "poses")
-    poses = [p[:3] for p in req.poses] if req.poses else None
-    res = delta_stiffness(design, poses, cycle=req.cycle)
-    freq = delta_frequencies(design, poses, cycle=req.cycle, lumped=req.lumped) if req.frequencies else None
-    out = []
-    for i in range(res.poses.shape[1]):
-        ok = bool(res.ok[0, i])
-        out.append({
-            "pose": dict(zip(("x", "y", "z"), map(float, res.poses[0, i]))),
-            "reachable": ok, "reason": str(res.reason[0, i]) or None,
-            "K": res.K[0, i].tolist() if ok else None,
-            "kappa_t": float(res.kappa_t[0, i]) if ok else None,
-            "kappa_r": float(res.kappa_r[0, i]) if ok else None,
-            "theta": res.theta[0, i].tolist() if ok else None,
-            "frequencies_hz": freq.frequencies_hz[0, i].tolist() if (freq is not None and ok) else None,
-        })
-    return {"design": design.name, "robot": "delta", "results": json_safe(out)}
+    try:
+        rows = stiffness_rows(design, req.poses, req.cycle)
+        freqs = frequency_rows(design, req.poses, req.lumped) if req.frequencies and req.cycle is None else None
+    except ValueError as e:
+        raise ApiError(422, str(e), "poses") from None
+    if req.frequencies and req.cycle is not None:
+        from model.delta import DeltaDesign, delta_frequencies
+        from model.robot import robot_frequencies
+
+        fn = delta_frequencies if isinstance(design, DeltaDesign) else robot_frequencies
+        res = fn(design, cycle=req.cycle, lumped=req.lumped)
+        freqs = [{"frequencies_hz": res.frequencies_hz[0, i].tolist() if res.ok[0, i] else None}
+                 for i in range(res.poses.shape[1])]
+    for i, row in enumerate(rows):
+        row["frequencies_hz"] = freqs[i]["frequencies_hz"] if freqs is not None else None
+    return {"design": design.name, "robot": design.robot, "results": json_safe(rows)}
 
 
 def create_app(settings: Settings | None = None, store: RunStore | None = None) -> FastAPI:

@@ -142,6 +142,24 @@ def parse_pose(text: str, translational: bool = False) -> tuple[float, ...]:
     return vals  # type: ignore[return-value]
 
 
+def _robot_pose(text: str, design) -> tuple[float, ...]:
+    """`--pose` for the design's robot: x,y,z,phi for an SMG, x,y,z for a Delta, and the
+    platform's motion type for a general description (3T: x,y,z; 3T1R: x,y,z,phi; 6: six)."""
+    motion = getattr(getattr(design, "platform", None), "motion", None)
+    if isinstance(design, SMGDesign) or motion == "3T1R":
+        return parse_pose(text)
+    if motion == "6":
+        parts = text.split(",")
+        try:
+            vals = tuple(float(p) for p in parts)
+        except ValueError:
+            vals = ()
+        if len(vals) != 6 or not all(math.isfinite(v) for v in vals):
+            raise CliError(f"--pose: expected x,y,z,rx,ry,rz (six finite numbers), got {text!r}")
+        return vals
+    return parse_pose(text, translational=True)
+
+
 def _negative_values_joined(argv: list[str]) -> list[str]:
     """`--pose -0.05,0,0.8` as `--pose=-0.05,0,0.8`: argparse would read the value as an option."""
     out: list[str] = []
@@ -293,12 +311,12 @@ def cmd_frequencies(args) -> int:
     from model.dynamics import natural_frequencies
 
     design = load_any_design(args.design)
-    delta = not isinstance(design, SMGDesign)
-    poses = [parse_pose(p, delta) for p in (args.pose or [])]
-    if delta:
-        from .delta_cli import delta_frequency_rows
+    other = not isinstance(design, SMGDesign)
+    poses = [_robot_pose(p, design) for p in (args.pose or [])]
+    if other:
+        from .robot_cli import frequency_rows
 
-        rows = delta_frequency_rows(design, poses, args.lumped)
+        rows = frequency_rows(design, poses, args.lumped)
     else:
         res = natural_frequencies(design, np.array(poses) if poses else None, lumped=args.lumped)
         rows = []
@@ -580,23 +598,24 @@ def cmd_download(args) -> int:
 
 def cmd_stiffness(args) -> int:
     design = load_any_design(args.design)
-    delta = not isinstance(design, SMGDesign)
-    poses = [parse_pose(p, delta) for p in (args.pose or [])]
+    other = not isinstance(design, SMGDesign)
+    poses = [_robot_pose(p, design) for p in (args.pose or [])]
     if args.cycle is not None and poses:
         raise CliError("--cycle and --pose: give one or the other")
     if args.cycle is not None and args.cycle < 2:
         raise CliError(f"--cycle: need at least 2 samples, got {args.cycle}")
     if args.cycle is not None and args.cycle > MAX_CYCLE_SAMPLES:
         raise CliError(f"--cycle: at most {MAX_CYCLE_SAMPLES} samples, got {args.cycle}")
-    if delta:
-        from .delta_cli import delta_stiffness_rows, delta_table
+    if other:
+        from .robot_cli import stiffness_rows, table
 
-        rows = delta_stiffness_rows(design, poses, args.cycle)
+        rows = stiffness_rows(design, poses, args.cycle)
         if args.json:
-            print(json.dumps({"design": design.name, "robot": "delta", "warnings": [], "results": rows}, indent=1))
+            print(json.dumps({"design": design.name, "robot": design.robot, "warnings": [], "results": rows},
+                             indent=1))
         else:
-            print(f"design {design.name} (Delta): 6×6 Cartesian stiffness at the TCP (SI units; angles in degrees)")
-            print(delta_table(rows))
+            print(f"design {design.name} ({design.robot}): 6×6 Cartesian stiffness at the TCP (SI units)")
+            print(table(rows))
             if len(rows) == 1 and rows[0]["K"] is not None:
                 print("K =")
                 print(np.array2string(np.array(rows[0]["K"]), precision=5, max_line_width=150))

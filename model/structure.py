@@ -37,11 +37,14 @@ from .inertia import rigid_body_inertia
 from .screws import joint_screws
 
 __all__ = ["MemberEnd", "FlexibleMember", "RigidBody", "GroundedSpring", "Structure", "articulate",
+           "frequencies_from_eigenvalues",
            "describe_mechanism", "GROUND", "IDLE_TOL"]
 
 GROUND = "ground"
 #: eigenvalues of a member's β block below this fraction of its largest are idle freedoms
 IDLE_TOL = 1e-10
+#: the stiffness that sends a freedom locked in some items of a batch to an infinite frequency
+LOCKED_STIFFNESS = 1e200
 
 
 @dataclass
@@ -96,11 +99,13 @@ class RigidBody:
 
 @dataclass
 class GroundedSpring:
-    """A 6×6 spring (..., 6, 6) between `body`'s plate at `point` and the ground."""
+    """A 6×6 spring (..., 6, 6) between `body`'s plate at `point` and the ground, or with
+    `other` a 12×12 between `body`'s and `other`'s plates at `point` (a drive's compliance)."""
 
     body: str
     point: np.ndarray
     k: np.ndarray
+    other: str | None = None
 
 
 @dataclass
@@ -126,8 +131,8 @@ class Structure:
             if b.joint is None:
                 bodies[b.name] = asm.free_body(b.name, b.ref)
             else:
-                parent, kind, axis, axis2 = b.joint
-                s = joint_screws(kind, axis, axis2)
+                parent, *how = b.joint
+                s = how[0] if len(how) == 1 else joint_screws(*how)
                 bodies[b.name] = asm.jointed_body(b.name, bodies[parent], b.ref, s, b.passive)
         idle = []
         for m in self.members:
@@ -136,7 +141,10 @@ class Structure:
                            asm.attach(bodies[m.end_j.body], m.end_j.point))
             idle.append(n_idle)
         for sp in self.springs:
-            asm.add_spring(sp.k, asm.attach(bodies[sp.body], sp.point))
+            if sp.other is None:
+                asm.add_spring(sp.k, asm.attach(bodies[sp.body], sp.point))
+            else:
+                asm.add_spring(sp.k, asm.attach(bodies[sp.body], sp.point), asm.attach(bodies[sp.other], sp.point))
         for b in self.bodies:
             if np.any(np.asarray(b.mass) > 0):
                 com = b.ref if b.com is None else b.com
@@ -159,12 +167,45 @@ class Structure:
         return asm.condensed(tcp_body), idle
 
     def stiffness_and_mass(self, lumped: bool = False) -> tuple[np.ndarray, np.ndarray, list[str]]:
-        """K condensed to the free bodies' coordinates and M in them (4.12), with the
-        coordinate groups' names: (..., n, n) twice, n = 6 × free bodies."""
+        """K condensed to the coordinates that carry inertia and M in them (4.12), with the
+        coordinate groups' names: (..., n, n) twice.  A group is kept when it carries inertia
+        (its block of M is not zero in some item: a body with mass moves with it) and is not
+        locked in every item; the others (massless bodies, a point mass on a shaft's axis)
+        are condensed statically.  A freedom locked in only some items of a batch (an actuator
+        held in one design, compliant in another) gets an infinite frequency there: its
+        eigenvalue comes out above 1e190, which `frequencies_from_eigenvalues` turns into +inf."""
         asm, _ = self.assembly(lumped)
-        free = [b.name for b in self.bodies if b.joint is None]
-        keep = asm.indices(*free)
-        return condense(asm.hessian(), keep), asm.mass_matrix()[..., keep[:, None], keep[None, :]], free
+        m = asm.mass_matrix()
+        h = asm.hessian()
+        diag = np.abs(np.diagonal(m, axis1=-2, axis2=-1)).reshape(-1, asm.size)
+        top = max(float(diag.max(initial=0.0)), 1e-300)
+        off = asm.offsets()
+        locked_everywhere = {g for g, passive in asm._locks.items() if not np.any(passive)}
+        keep_names = [name for g, name in enumerate(asm.names) if g not in locked_everywhere
+                      and diag[:, off[g]:off[g] + asm.sizes[g]].max(initial=0.0) > 1e-12 * top]
+        keep = asm.indices(*keep_names)
+        m = np.array(m)
+        for g, passive in asm._locks.items():  # freedoms locked in some items: out of the dynamics
+            if g in locked_everywhere:
+                continue
+            idx = np.arange(off[g], off[g] + asm.sizes[g])
+            locked = ~np.broadcast_to(passive, h.shape[:-2] + passive.shape[-1:])
+            for c, i in enumerate(idx):
+                lk = locked[..., c]
+                m[..., i, :] = np.where(lk[..., None], 0.0, m[..., i, :])
+                m[..., :, i] = np.where(lk[..., None], 0.0, m[..., :, i])
+                m[..., i, i] = np.where(lk, 1.0, m[..., i, i])
+                h = np.array(h)
+                h[..., i, i] = np.where(lk, LOCKED_STIFFNESS, h[..., i, i])
+        return condense(h, keep), m[..., keep[:, None], keep[None, :]], keep_names
+
+
+def frequencies_from_eigenvalues(lam) -> np.ndarray:
+    """Natural frequencies (Hz) from eigenvalues ω² of ``K v = ω² M v``; a locked freedom's
+    (above 1e190, see `Structure.stiffness_and_mass`) is +inf."""
+    lam = np.asarray(lam, dtype=float)
+    f = np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi)
+    return np.where(lam > 1e190, np.inf, f)
 
 
 def articulate(m: FlexibleMember) -> tuple[np.ndarray, np.ndarray]:

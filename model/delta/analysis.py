@@ -13,7 +13,7 @@ import numpy as np
 
 from ..inertia import generalized_eigh
 from ..stiffness_indices import stiffness_indices
-from ..structure import describe_mechanism
+from ..structure import describe_mechanism, frequencies_from_eigenvalues
 from ..test_cycle import cycle_profile, cycle_times
 from .design import DeltaDesign
 from .kinematics import inverse_kinematics
@@ -142,7 +142,7 @@ def delta_frequencies(designs, poses=None, *, cycle: int | None = None, lumped: 
     ok = reach & np.all(np.isfinite(k), axis=(-1, -2))
     eye = np.eye(k.shape[-1])
     lam, vec = generalized_eigh(np.where(ok[..., None, None], k, eye), np.where(ok[..., None, None], m, eye), modes)
-    freq = np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi)
+    freq = frequencies_from_eigenvalues(lam)
     reason = np.where(reach, np.where(ok, "", "singular stiffness (a mechanism)"),
                       "pose out of reach (an upper arm and its bars cannot close the loop)").astype(object)
     return DeltaFrequencyResult(b.names, p, np.where(ok[..., None], freq, np.nan),

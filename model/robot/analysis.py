@@ -1,0 +1,139 @@
+"""Analyses of any described robot, batched over designs × poses, on the one engine: the 6×6
+at the TCP and its indices (MODEL.md §5), the natural frequencies in the coordinates that
+carry inertia, the test cycle (MODEL.md §7; without rotation for a platform that cannot turn).
+
+Every pose that cannot be evaluated (out of reach, a mechanism) keeps NaN with a reason.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..inertia import generalized_eigh
+from ..stiffness_indices import stiffness_indices
+from ..structure import describe_mechanism, frequencies_from_eigenvalues
+from ..test_cycle import cycle_profile, cycle_times
+from .compiled import CompiledRobot, compile_robot
+from .description import RobotDescription
+from .kinematics import inverse_kinematics
+from .posture import robot_structure
+
+__all__ = ["RobotStiffnessResult", "RobotFrequencyResult", "robot_stiffness", "robot_frequencies", "robot_poses",
+           "robot_cycle_poses", "as_compiled", "POSE_SIZE"]
+
+POSE_SIZE = {"3T": 3, "3T1R": 4, "6": 6}
+
+
+def as_compiled(robot) -> CompiledRobot:
+    if isinstance(robot, CompiledRobot):
+        return robot
+    return compile_robot(robot if isinstance(robot, RobotDescription) else list(robot))
+
+
+def robot_cycle_poses(robot: CompiledRobot, n: int, rotation_ratio: float = 2.0) -> np.ndarray:
+    """The cycle relative to each design's reference pose: (nd, n, k); x = x_ref,
+    y = y_ref + y(t), z = z_ref − 0.025 w(t), and for 3T1R φ = φ_ref + ψ(t)/ρ."""
+    prof = cycle_profile(cycle_times(n))
+    ref = robot.reference_pose[:, None, :]
+    out = np.broadcast_to(ref, (ref.shape[0], n, ref.shape[-1])).copy()
+    out[..., 1] += prof.y
+    out[..., 2] -= 0.025 * prof.w
+    if robot.spec.platform.motion == "3T1R":
+        out[..., 3] += prof.psi / rotation_ratio
+    return out
+
+
+def robot_poses(robot: CompiledRobot, poses=None, cycle: int | None = None) -> np.ndarray:
+    """Poses (nd, n_poses, k) of the platform's motion type: given (shared or per design), the
+    cycle's, or the reference pose.  A 3T robot's fourth value, if given, must be 0."""
+    k = POSE_SIZE[robot.spec.platform.motion]
+    if cycle is not None:
+        return robot_cycle_poses(robot, cycle)
+    if poses is None:
+        return robot.reference_pose[:, None, :k]
+    p = np.asarray(poses, dtype=float)
+    if p.ndim == 1:
+        p = p[None, :]
+    if p.shape[-1] == 4 and k == 3:
+        if np.any(p[..., 3] != 0):
+            raise ValueError("poses: this platform does not rotate; a fourth value (φ) must be 0")
+        p = p[..., :3]
+    if p.shape[-1] != k:
+        raise ValueError(f"poses: a {robot.spec.platform.motion} pose has {k} values, got {p.shape[-1]}")
+    return np.broadcast_to(p, (len(robot),) + p.shape[-2:]) if p.ndim == 2 else p
+
+
+@dataclass(frozen=True)
+class RobotStiffnessResult:
+    """Leading axes (n_designs, n_poses): poses, K (…, 6, 6) at the TCP, indices, q per limb,
+    idle freedoms left out, ok, reason (as the families' results)."""
+
+    names: list[str]
+    poses: np.ndarray
+    K: np.ndarray
+    kappa_t: np.ndarray
+    kappa_r: np.ndarray
+    lambda_min_k22: np.ndarray
+    lambda_min_k11: np.ndarray
+    q: list
+    idle: np.ndarray
+    ok: np.ndarray
+    reason: np.ndarray
+
+
+def robot_stiffness(robot, poses=None, *, cycle: int | None = None) -> RobotStiffnessResult:
+    """The 6×6 at the TCP and its indices for described robots at poses."""
+    r = as_compiled(robot)
+    p = robot_poses(r, poses, cycle)
+    ik = inverse_kinematics(r, p)
+    q = [np.where(ik.ok[..., None], qi, 0.0) for qi in ik.q]
+    st = robot_structure(r, q, p)
+    k, idle = st.cartesian_stiffness(r.spec.platform.body)
+    k = np.broadcast_to(k, p.shape[:-1] + (6, 6))
+    finite = np.all(np.isfinite(k), axis=(-1, -2))
+    ok = ik.ok & finite
+    reason = np.array(ik.reason, dtype=object)
+    if np.any(ik.ok & ~finite):
+        asm, _ = st.assembly()
+        h = np.broadcast_to(asm.hessian(), ok.shape + (asm.size, asm.size))
+        keep = asm.indices(r.spec.platform.body)
+        for idx in np.argwhere(ik.ok & ~finite):
+            reason[tuple(idx)] = describe_mechanism(h[tuple(idx)], keep, asm.names, asm.sizes)
+    k = np.where(ok[..., None, None], k, np.nan)
+    ind = stiffness_indices(k)
+    idle = np.broadcast_to(idle, ok.shape + idle.shape[-1:]).sum(-1) if idle.shape[-1] else np.zeros(ok.shape, int)
+    return RobotStiffnessResult(r.names, p, k, ind.kappa_t, ind.kappa_r, ind.lambda_min_k22, ind.lambda_min_k11,
+                                [np.where(ok[..., None], qi, np.nan) for qi in ik.q], idle, ok, reason)
+
+
+@dataclass(frozen=True)
+class RobotFrequencyResult:
+    """frequencies_hz (n_designs, n_poses, n) lowest first, n the coordinates that carry
+    inertia (named in `coordinates`); ok, reason."""
+
+    names: list[str]
+    poses: np.ndarray
+    frequencies_hz: np.ndarray
+    coordinates: list[str]
+    ok: np.ndarray
+    reason: np.ndarray
+
+
+def robot_frequencies(robot, poses=None, *, cycle: int | None = None, lumped: bool = False) -> RobotFrequencyResult:
+    """Natural frequencies ``K v = ω² M v`` (Hz) at poses; massless members (or half of each
+    member's mass lumped at each end with `lumped`)."""
+    r = as_compiled(robot)
+    p = robot_poses(r, poses, cycle)
+    ik = inverse_kinematics(r, p)
+    st = robot_structure(r, [np.where(ik.ok[..., None], qi, 0.0) for qi in ik.q], p)
+    k, m, names = st.stiffness_and_mass(lumped)
+    k = np.broadcast_to(k, p.shape[:-1] + k.shape[-2:])
+    m = np.broadcast_to(m, p.shape[:-1] + m.shape[-2:])
+    ok = ik.ok & np.all(np.isfinite(k), axis=(-1, -2))
+    eye = np.eye(k.shape[-1])
+    lam, _ = generalized_eigh(np.where(ok[..., None, None], k, eye), np.where(ok[..., None, None], m, eye), False)
+    freq = frequencies_from_eigenvalues(lam)
+    reason = np.where(ik.ok, np.where(ok, "", "singular stiffness (a mechanism)"), ik.reason).astype(object)
+    return RobotFrequencyResult(r.names, p, np.where(ok[..., None], freq, np.nan), names, ok, reason)

@@ -1,0 +1,236 @@
+"""A robot description compiled to arrays: every value evaluated (one entry per design, axis
+0), each limb as a product of exponentials (Brockett's formula), each joint's structure.
+
+A limb's motion from the ground is ``g(q) = Π_f exp(ξ_f c_f q_{v(f)})`` over its *factors*
+f, in order from the ground: ξ_f a unit twist at the home configuration referred to the
+origin of F0 (``[e; r × e]`` for a rotation about an axis through r, ``[0; e]`` for a
+translation, ``[e; r × e + p e]`` for a screw), v(f) the limb variable it turns, c_f ±1.
+A joint's factors: R, P, H one each; C = R + P on one axis; U two rotations; S three (about
+x, y, z through its point); F two translations and a rotation; a Π-joint the rotations about
+n through c1 (+ψ) and through c2 (−ψ): the circular translation; a spatial parallelogram the
+rotations about t and m = t × d through c1 (+a, +b), through c2 (−b, −a), and about t
+through c2 (+g, the spin about the ball-pair line).  A joint whose parent is on the
+platform side enters its limb inverted (factors reversed, coefficients negated).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..batch import section_properties
+from ..sections import SectionProperties
+from .description import GROUND, MemberJoint, PairJoint, PiJoint, RobotDescription, SPiJoint
+from .expressions import evaluate
+from .topology import limbs_of
+
+__all__ = ["CompiledRobot", "Factor", "compile_robot", "JointArrays"]
+
+
+def _unit(v):
+    v = np.asarray(v, dtype=float)
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(n > 0, n, 1.0)
+
+
+def _rot_twist(e, r):
+    e = _unit(e)
+    return np.concatenate([e, np.cross(r, e)], axis=-1)
+
+
+def _trans_twist(e):
+    e = _unit(e)
+    return np.concatenate([np.zeros_like(e), e], axis=-1)
+
+
+@dataclass
+class Factor:
+    """One exponential factor: twist (nd, 6) at home (origin of F0), limb variable, ±1."""
+
+    twist: np.ndarray
+    var: int
+    coef: float
+
+
+@dataclass
+class JointArrays:
+    """A joint's evaluated geometry (nd, …) and the index range of its factors in its limb."""
+
+    index: int
+    spec: object
+    limb: int
+    first: int
+    count: int
+    variables: list[int]
+    forward: bool
+    data: dict = field(default_factory=dict)
+
+
+@dataclass
+class CompiledRobot:
+    """Evaluated descriptions of one structure (see the module doc); arrays (nd, …)."""
+
+    names: list[str]
+    spec: RobotDescription
+    limbs: list
+    factors: list[list[Factor]]
+    n_vars: list[int]
+    joints: list[JointArrays]
+    bodies: dict
+    tcp: np.ndarray
+    reference_pose: np.ndarray
+    sections: dict
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+
+def _values(descs, getter):
+    """getter(desc) → value or list; evaluated per design and stacked: (nd, …)."""
+    out = []
+    for d in descs:
+        v = getter(d)
+        out.append(np.asarray([evaluate(x, d.parameters) for x in v], dtype=float) if isinstance(v, list)
+                   else evaluate(v, d.parameters))
+    return np.stack(out)
+
+
+def _structure_key(d: RobotDescription):
+    return ([(j.name, j.kind, j.parent, j.child, len(getattr(j, "members", []) or [])) for j in d.joints],
+            [b.name for b in d.bodies], d.platform.body, d.platform.motion)
+
+
+def _joint_factors(j, get, nd) -> tuple[list[tuple[np.ndarray, int, float]], int, dict]:
+    """(twist, local variable, coefficient) per factor, the number of variables, the data."""
+    if isinstance(j, PairJoint):
+        r = get(lambda d, j=j: d.joints[j_index(d, j)].point)
+        e = get(lambda d, j=j: d.joints[j_index(d, j)].axis) if j.axis is not None else np.tile([0.0, 0, 1], (nd, 1))
+        e2 = get(lambda d, j=j: d.joints[j_index(d, j)].axis2) if j.axis2 is not None else None
+        pitch = get(lambda d, j=j: d.joints[j_index(d, j)].pitch)
+        data = {"point": r, "axis": _unit(e), "axis2": None if e2 is None else _unit(e2), "pitch": pitch,
+                "stiffness": None}
+        k = j.kind
+        if j.actuation is not None and j.actuation.stiffness is not None:
+            n_free = {"R": 1, "P": 1, "H": 1, "C": 2, "U": 2, "S": 3, "F": 3}[k]
+
+            def stiff(d, j=j):
+                v = d.joints[j_index(d, j)].actuation.stiffness
+                return v if isinstance(v, list) else [v] * n_free
+
+            data["stiffness"] = get(stiff)
+            if data["stiffness"].shape[-1] != n_free or np.any(~(data["stiffness"] > 0)):
+                raise ValueError(f"joints.{j.name}.actuation.stiffness: one positive value per freedom ({n_free})")
+        if k == "R":
+            return [(_rot_twist(e, r), 0, 1.0)], 1, data
+        if k == "P":
+            return [(_trans_twist(e), 0, 1.0)], 1, data
+        if k == "H":
+            tw = _rot_twist(e, r)
+            tw[:, 3:] += pitch[:, None] * _unit(e)
+            return [(tw, 0, 1.0)], 1, data
+        if k == "C":
+            return [(_rot_twist(e, r), 0, 1.0), (_trans_twist(e), 1, 1.0)], 2, data
+        if k == "U":
+            return [(_rot_twist(e, r), 0, 1.0), (_rot_twist(e2, r), 1, 1.0)], 2, data
+        if k == "S":
+            eye = np.eye(3)
+            return [(_rot_twist(np.tile(eye[i], (nd, 1)), r), i, 1.0) for i in range(3)], 3, data
+        e3 = _unit(np.cross(e, e2))  # F: the plane spanned by axis and axis2, rotation about its normal
+        return [(_trans_twist(e), 0, 1.0), (_trans_twist(e2), 1, 1.0), (_rot_twist(e3, r), 2, 1.0)], 3, data
+    c1 = get(lambda d, j=j: d.joints[j_index(d, j)].c1) if not isinstance(j, MemberJoint) else None
+    c2 = get(lambda d, j=j: d.joints[j_index(d, j)].c2) if not isinstance(j, MemberJoint) else None
+    if isinstance(j, MemberJoint):
+        data = {"point": get(lambda d, j=j: d.joints[j_index(d, j)].point),
+                "point2": get(lambda d, j=j: d.joints[j_index(d, j)].point2),
+                "n": _unit(get(lambda d, j=j: d.joints[j_index(d, j)].n))}
+        return [], 0, data
+    offs = np.stack([get(lambda d, j=j, k=k: d.joints[j_index(d, j)].members[k].offset)
+                     for k in range(len(j.members))], axis=-1)
+    if isinstance(j, PiJoint):
+        n = _unit(get(lambda d, j=j: d.joints[j_index(d, j)].n))
+        q = _unit(get(lambda d, j=j: d.joints[j_index(d, j)].q))
+        offs_n = np.stack([get(lambda d, j=j, k=k: d.joints[j_index(d, j)].members[k].offset_n)
+                           for k in range(len(j.members))], axis=-1)
+        data = {"c1": c1, "c2": c2, "n": n, "q": q, "offset": offs, "offset_n": offs_n}
+        return [(_rot_twist(n, c1), 0, 1.0), (_rot_twist(n, c2), 0, -1.0)], 1, data
+    t = _unit(get(lambda d, j=j: d.joints[j_index(d, j)].t))
+    d_home = _unit(c2 - c1)
+    m = _unit(np.cross(t, d_home))
+    data = {"c1": c1, "c2": c2, "t": t, "offset": offs}
+    return [(_rot_twist(t, c1), 0, 1.0), (_rot_twist(m, c1), 1, 1.0), (_rot_twist(m, c2), 1, -1.0),
+            (_rot_twist(t, c2), 0, -1.0), (_rot_twist(t, c2), 2, 1.0)], 3, data
+
+
+def j_index(d: RobotDescription, j) -> int:
+    """The index of the joint named like `j` in description `d` (same structure)."""
+    return next(i for i, x in enumerate(d.joints) if x.name == j.name)
+
+
+def compile_robot(descs) -> CompiledRobot:
+    """Evaluate descriptions of one structure into arrays (ValueError if they differ)."""
+    descs = [descs] if isinstance(descs, RobotDescription) else list(descs)
+    if not descs:
+        raise ValueError("no robot description to compile")
+    first = descs[0]
+    key = _structure_key(first)
+    for i, d in enumerate(descs[1:], 1):
+        if _structure_key(d) != key:
+            raise ValueError(f"descriptions.{i}: a batch of descriptions must share one structure "
+                             "(the same bodies and joints)")
+    nd = len(descs)
+    get = lambda getter: _values(descs, lambda d: getter(d))  # noqa: E731
+    limbs = limbs_of(first)
+    factors: list[list[Factor]] = []
+    n_vars: list[int] = []
+    joints: list[JointArrays] = [None] * len(first.joints)  # type: ignore[list-item]
+    for li, limb in enumerate(limbs):
+        fs: list[Factor] = []
+        nv = 0
+        for ji, fwd in zip(limb.joints, limb.forward):
+            j = first.joints[ji]
+            local, count, data = _joint_factors(j, get, nd)
+            if not fwd:
+                local = [(tw, v, -c) for tw, v, c in reversed(local)]
+            joints[ji] = JointArrays(ji, j, li, len(fs), len(local), list(range(nv, nv + count)), fwd, data)
+            fs += [Factor(tw, nv + v, c) for tw, v, c in local]
+            nv += count
+        factors.append(fs)
+        n_vars.append(nv)
+    bodies = {}
+    for b in first.bodies:
+        idx = next(i for i, x in enumerate(first.bodies) if x.name == b.name)
+        mass = get(lambda d, i=idx: d.bodies[i].mass)
+        com = get(lambda d, i=idx: d.bodies[i].com) if b.com is not None else None
+        ref = get(lambda d, i=idx: d.bodies[i].ref) if b.ref is not None else None
+        inertia = get(lambda d, i=idx: d.bodies[i].inertia_diag)
+        axes = np.stack([get(lambda d, i=idx, k=k: d.bodies[i].axes[k]) for k in range(3)], axis=-1) \
+            if b.axes is not None else np.broadcast_to(np.eye(3), (nd, 3, 3))
+        bodies[b.name] = {"mass": mass, "com": com, "ref": ref, "inertia": inertia, "axes": axes}
+    sections: dict[tuple[int, int], SectionProperties] = {}
+    for ji, j in enumerate(first.joints):
+        if isinstance(j, MemberJoint):
+            props = [section_properties(d.section(d.joints[ji].section), d.materials) for d in descs]
+            sections[(ji, 0)] = _stack(props)
+        elif isinstance(j, (PiJoint, SPiJoint)):
+            for k in range(len(j.members)):
+                props = [section_properties(d.section(d.joints[ji].members[k].section), d.materials) for d in descs]
+                sections[(ji, k)] = _stack(props)
+    tcp = get(lambda d: d.platform.tcp)
+    ref = np.stack([np.array([float(evaluate(v, d.parameters)) for v in d.reference_pose]) for d in descs]) \
+        if len({len(d.reference_pose) for d in descs}) == 1 else None
+    return CompiledRobot([d.name for d in descs], first, limbs, factors, n_vars, joints, bodies, tcp, ref, sections)
+
+
+def _stack(props: list[SectionProperties]) -> SectionProperties:
+    return SectionProperties(*(np.array([np.asarray(getattr(p, f), dtype=float) for p in props])
+                               for f in ("ea", "gj", "ei_n", "ei_p", "mass_per_length")))
+
+
+def body_side(robot: CompiledRobot, ji: int) -> tuple[str, str]:
+    """(ground-side body, platform-side body) of joint ji."""
+    j = robot.spec.joints[ji]
+    return (j.parent, j.child) if robot.joints[ji].forward else (j.child, j.parent)
+
+
+GROUND_NAME = GROUND

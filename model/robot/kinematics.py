@@ -1,0 +1,187 @@
+"""Kinematics of any described robot: forward kinematics by the product of exponentials and
+inverse kinematics by batched Newton iteration on each limb's loop closure.
+
+For a platform pose (its motion type's coordinates: x, y, z for 3T; x, y, z, φ for 3T1R;
+x, y, z and a rotation vector for 6), every limb's variables q solve
+``g_limb(q) = g_platform``.  Newton's method (Gauss–Newton on the pose error at the TCP,
+``[θ; δ]``, with the limb's Jacobian of current twists) starts from the home configuration
+(q = 0), so the branch is the description's; a fixed budget of iterations, batched over
+designs × poses; a pose whose loops do not close within the tolerance is unreachable, with
+the reason and the residual.  Lengths in m, angles in rad.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..screws import cpm
+from .compiled import CompiledRobot
+
+__all__ = ["exp_twist", "limb_chain", "platform_target", "inverse_kinematics", "IKResult", "MAX_ITERATIONS",
+           "TOLERANCE", "rotation_vector"]
+
+MAX_ITERATIONS = 60
+TOLERANCE = 1e-10
+
+
+def exp_twist(twist, angle) -> tuple[np.ndarray, np.ndarray]:
+    """The rigid motion exp(ξ q) of a unit twist ξ = [ω; v] (..., 6) at the origin by q (...):
+    rotation (..., 3, 3) and translation (..., 3) (Rodrigues; a translation when ω = 0)."""
+    twist = np.asarray(twist, dtype=float)
+    q = np.asarray(angle, dtype=float)
+    w, v = twist[..., :3], twist[..., 3:]
+    k = cpm(w)
+    s, c = np.sin(q)[..., None, None], np.cos(q)[..., None, None]
+    rot = np.eye(3) + s * k + (1 - c) * (k @ k)
+    is_rot = np.sum(w * w, axis=-1) > 0.5
+    wxv = np.cross(w, v)
+    p_rot = np.einsum("...ij,...j->...i", np.eye(3) - rot, wxv) \
+        + w * np.sum(w * v, axis=-1, keepdims=True) * q[..., None]
+    p = np.where(is_rot[..., None], p_rot, v * q[..., None])
+    return rot, p
+
+
+def _compose(r1, p1, r2, p2):
+    return r1 @ r2, np.einsum("...ij,...j->...i", r1, p2) + p1
+
+
+def _adjoint(rot, p, twist):
+    """The twist ξ (…, 6) at the origin after the rigid motion (rot, p): [R ω; R v + p × R ω]."""
+    w = np.einsum("...ij,...j->...i", rot, twist[..., :3])
+    v = np.einsum("...ij,...j->...i", rot, twist[..., 3:]) + np.cross(p, w)
+    return np.concatenate([w, v], axis=-1)
+
+
+@dataclass
+class Chain:
+    """A limb at variables q: the motion after each factor (…, nf, 3, 3) and (…, nf, 3), each
+    factor's current twist at the origin (…, nf, 6), and the end motion."""
+
+    rot: np.ndarray
+    pos: np.ndarray
+    twists: np.ndarray
+    end_rot: np.ndarray
+    end_pos: np.ndarray
+
+
+def limb_chain(robot: CompiledRobot, limb: int, q: np.ndarray, batch_axes: int) -> Chain:
+    """Forward kinematics of one limb: q (nd, …, nv); `batch_axes` axes after the design axis."""
+    factors = robot.factors[limb]
+    shape = q.shape[:-1]
+    r = np.broadcast_to(np.eye(3), shape + (3, 3))
+    p = np.zeros(shape + (3,))
+    rots, poss, twists = [], [], []
+    for f in factors:
+        tw = f.twist.reshape(f.twist.shape[:1] + (1,) * batch_axes + (6,))
+        twists.append(_adjoint(r, p, np.broadcast_to(tw, shape + (6,))))
+        er, ep = exp_twist(np.broadcast_to(tw, shape + (6,)), f.coef * q[..., f.var])
+        r, p = _compose(r, p, er, ep)
+        rots.append(r)
+        poss.append(p)
+    if not factors:
+        return Chain(np.zeros(shape + (0, 3, 3)), np.zeros(shape + (0, 3)), np.zeros(shape + (0, 6)), r, p)
+    return Chain(np.stack(rots, -3), np.stack(poss, -2), np.stack(twists, -2), r, p)
+
+
+def _rz(phi):
+    c, s = np.cos(phi), np.sin(phi)
+    z, o = np.zeros_like(phi), np.ones_like(phi)
+    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
+
+
+def _rodrigues(v):
+    theta = np.linalg.norm(v, axis=-1)
+    safe = np.where(theta > 0, theta, 1.0)
+    e = v / safe[..., None]
+    rot, _ = exp_twist(np.concatenate([e, np.zeros_like(e)], -1), theta)
+    return np.where((theta > 0)[..., None, None], rot, np.eye(3))
+
+
+def platform_target(motion: str, pose, tcp) -> tuple[np.ndarray, np.ndarray]:
+    """The platform's rigid motion from home for poses (…, k) of its motion type; tcp (…, 3) at
+    home: the TCP goes to the pose's x, y, z."""
+    pose = np.asarray(pose, dtype=float)
+    if motion == "3T":
+        rot = np.broadcast_to(np.eye(3), pose.shape[:-1] + (3, 3))
+    elif motion == "3T1R":
+        rot = _rz(pose[..., 3])
+    else:
+        rot = _rodrigues(pose[..., 3:6])
+    p = pose[..., :3] - np.einsum("...ij,...j->...i", rot, np.broadcast_to(tcp, pose.shape[:-1] + (3,)))
+    return rot, p
+
+
+def rotation_vector(rot) -> np.ndarray:
+    """log of a rotation (…, 3, 3) as a rotation vector (…, 3) (angles below π)."""
+    a = 0.5 * np.stack([rot[..., 2, 1] - rot[..., 1, 2], rot[..., 0, 2] - rot[..., 2, 0],
+                        rot[..., 1, 0] - rot[..., 0, 1]], -1)
+    s = np.linalg.norm(a, axis=-1)
+    c = 0.5 * (np.trace(rot, axis1=-2, axis2=-1) - 1)
+    ang = np.arctan2(s, c)
+    scale = np.where(s > 1e-15, ang / np.where(s > 1e-15, s, 1.0), 1.0)
+    return a * scale[..., None]
+
+
+def _jacobian(chain: Chain, factors, n_vars: int, tcp_now) -> np.ndarray:
+    """∂(TCP SAD)/∂q (…, 6, nv): each factor's current twist referred to the TCP, summed per variable."""
+    tw = chain.twists
+    w, v = tw[..., :3], tw[..., 3:] + np.cross(tw[..., :3], tcp_now[..., None, :])
+    cols = np.concatenate([w, v], -1)  # (…, nf, 6)
+    j = np.zeros(cols.shape[:-2] + (6, n_vars))
+    for i, f in enumerate(factors):
+        j[..., :, f.var] += f.coef * cols[..., i, :]
+    return j
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """q per limb (nd, …, nv_limb); ok (nd, …); residual (nd, …) m or rad; reason (nd, …)."""
+
+    q: list[np.ndarray]
+    ok: np.ndarray
+    residual: np.ndarray
+    reason: np.ndarray
+
+
+def inverse_kinematics(robot: CompiledRobot, pose, iterations: int = MAX_ITERATIONS) -> IKResult:
+    """Each limb's variables for platform poses (nd, …, k) by Newton's method from home."""
+    pose = np.asarray(pose, dtype=float)
+    extra = pose.ndim - 2
+    tcp = robot.tcp.reshape(robot.tcp.shape[:1] + (1,) * extra + (3,))
+    rot_t, pos_t = platform_target(robot.spec.platform.motion, pose, tcp)
+    tcp_t = np.einsum("...ij,...j->...i", rot_t, np.broadcast_to(tcp, pos_t.shape)) + pos_t
+    qs, oks, res = [], [], []
+    for li, factors in enumerate(robot.factors):
+        nv = robot.n_vars[li]
+        q = np.zeros(pose.shape[:-1] + (nv,))
+        for _ in range(iterations):
+            ch = limb_chain(robot, li, q, extra)
+            tcp_now = np.einsum("...ij,...j->...i", ch.end_rot, np.broadcast_to(tcp, ch.end_pos.shape)) + ch.end_pos
+            err = np.concatenate([rotation_vector(rot_t @ np.swapaxes(ch.end_rot, -1, -2)), tcp_t - tcp_now], -1)
+            j = _jacobian(ch, factors, nv, tcp_now)
+            jt = np.swapaxes(j, -1, -2)
+            a = jt @ j
+            mu = 1e-12 * (np.trace(a, axis1=-2, axis2=-1)[..., None, None] + 1e-30)
+            step = np.linalg.solve(a + mu * np.eye(nv), (jt @ err[..., None]))[..., 0]
+            norm = np.linalg.norm(step, axis=-1, keepdims=True)
+            q = q + step * np.minimum(1.0, 0.5 / np.maximum(norm, 1e-300))  # at most 0.5 per step
+            q = np.where(np.isfinite(q), q, 0.0)
+        ch = limb_chain(robot, li, q, extra)
+        tcp_now = np.einsum("...ij,...j->...i", ch.end_rot, np.broadcast_to(tcp, ch.end_pos.shape)) + ch.end_pos
+        err = np.concatenate([rotation_vector(rot_t @ np.swapaxes(ch.end_rot, -1, -2)), tcp_t - tcp_now], -1)
+        r = np.max(np.abs(err), axis=-1)
+        qs.append(q)
+        oks.append(r < TOLERANCE)
+        res.append(r)
+    ok = np.all(np.stack(oks), axis=0)
+    residual = np.max(np.stack(res), axis=0)
+    reason = np.full(ok.shape, "", dtype=object)
+    for li, limb_ok in enumerate(oks):
+        bad = ~limb_ok & (reason == "")
+        reason[bad] = (f"pose out of reach: limb {li + 1}'s loop does not close from the home configuration "
+                       f"(residual {{}} m)")
+    for idx in np.argwhere(~ok):
+        reason[tuple(idx)] = reason[tuple(idx)].format(f"{residual[tuple(idx)]:.3g}")
+    return IKResult(qs, ok, residual, reason)
