@@ -13,7 +13,8 @@ from .design import PRESETS as SMG_PRESETS
 from .design import SMGDesign, preset
 from .robot.description import RobotDescription
 
-__all__ = ["design_from_data", "any_preset", "ROBOT_PRESETS", "FAMILIES", "AnyDesign", "DESCRIPTION_PRESETS"]
+__all__ = ["design_from_data", "any_preset", "ROBOT_PRESETS", "FAMILIES", "AnyDesign", "DESCRIPTION_PRESETS",
+           "stiffness", "frequencies", "as_description"]
 
 AnyDesign = SMGDesign | DeltaDesign | RobotDescription
 #: "robot" field → the family's design model (None: the SMG); "general": any robot as data
@@ -49,3 +50,63 @@ def any_preset(name: str) -> AnyDesign:
     if name in SMG_PRESETS:
         return preset(name)
     raise KeyError(f"unknown design preset {name!r}; known: {ROBOT_PRESETS}")
+
+
+def _family(designs):
+    first = designs if not isinstance(designs, (list, tuple)) else designs[0]
+    for kind in (SMGDesign, DeltaDesign, RobotDescription):
+        if isinstance(first, kind):
+            return kind
+    from .batch import DesignBatch
+
+    if isinstance(first, DesignBatch):
+        return SMGDesign
+    raise TypeError(f"not a robot design: {type(first).__name__}")
+
+
+def stiffness(designs, poses=None, *, cycle: int | None = None):
+    """The 6×6 at the TCP and its indices for designs of any one family, batched over designs ×
+    poses: the SMG's fast path (`model.evaluate_stiffness`), the Delta's closed-form plug-in
+    (`model.delta.delta_stiffness`) or the generic path of a description (`model.robot.robot_stiffness`);
+    every result has names, poses, K, kappa_t, kappa_r, lambda_min_k22, lambda_min_k11, ok, reason."""
+    family = _family(designs)
+    if family is SMGDesign:
+        from .evaluate import evaluate_stiffness
+
+        return evaluate_stiffness(designs, poses, cycle=cycle)
+    if family is DeltaDesign:
+        from .delta import delta_stiffness
+
+        return delta_stiffness(designs, poses, cycle=cycle)
+    from .robot import robot_stiffness
+
+    return robot_stiffness(designs, poses, cycle=cycle)
+
+
+def frequencies(designs, poses=None, *, cycle: int | None = None, lumped: bool = False):
+    """Natural frequencies (Hz, lowest first) for designs of any one family (as `stiffness`)."""
+    family = _family(designs)
+    if family is SMGDesign:
+        from .dynamics import natural_frequencies
+
+        return natural_frequencies(designs, poses, cycle=cycle, lumped=lumped)
+    if family is DeltaDesign:
+        from .delta import delta_frequencies
+
+        return delta_frequencies(designs, poses, cycle=cycle, lumped=lumped)
+    from .robot import robot_frequencies
+
+    return robot_frequencies(designs, poses, cycle=cycle, lumped=lumped)
+
+
+def as_description(design) -> RobotDescription:
+    """Any family's design as a general description (the families' compilers)."""
+    if isinstance(design, RobotDescription):
+        return design
+    if isinstance(design, DeltaDesign):
+        from .delta.description import delta_description
+
+        return delta_description(design)
+    from .smg_description import smg_description
+
+    return smg_description(design)

@@ -31,11 +31,16 @@ class StiffnessIndices:
     lambda_min_k11: np.ndarray
 
 
-def eigvalsh3_min(a) -> np.ndarray:
-    """Least eigenvalue of symmetric 3×3 matrices, closed form (Smith 1961): (..., 3, 3) -> (...).
+#: Smith's formula loses accuracy as the two smallest eigenvalues meet (r → 1: the error in
+#: φ grows like eps/sqrt(1 − r)); below this margin those items are solved by LAPACK instead
+NEAR_DOUBLE = 1e-6
 
-    Elementwise over the batch (no LAPACK call per matrix); absolute error ~ eps·‖A‖.
-    """
+
+def eigvalsh3_min(a) -> np.ndarray:
+    """Least eigenvalue of symmetric 3×3 matrices (..., 3, 3) -> (...): closed form (Smith 1961)
+    elementwise over the batch, and LAPACK for the items whose two smallest eigenvalues
+    (nearly) coincide, where the closed form would lose half the digits (a symmetric robot at a
+    symmetric pose); relative error ~1e-13 throughout."""
     a = np.asarray(a, dtype=float)
     a00, a11, a22 = a[..., 0, 0], a[..., 1, 1], a[..., 2, 2]
     a01, a02, a12 = a[..., 0, 1], a[..., 0, 2], a[..., 1, 2]
@@ -47,7 +52,12 @@ def eigvalsh3_min(a) -> np.ndarray:
     with np.errstate(invalid="ignore", divide="ignore"):
         r = np.where(p > 0, det / (2 * p**3), 0.0)
     phi = np.arccos(np.clip(r, -1.0, 1.0)) / 3
-    return q + 2 * p * np.cos(phi + 2 * np.pi / 3)
+    out = q + 2 * p * np.cos(phi + 2 * np.pi / 3)
+    near = (r > 1 - NEAR_DOUBLE) & np.all(np.isfinite(a), axis=(-1, -2))
+    if np.any(near):
+        out = np.array(out)
+        out[near] = np.linalg.eigvalsh(a[near])[..., 0]
+    return out
 
 
 def stiffness_indices(k) -> StiffnessIndices:

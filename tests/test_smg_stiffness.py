@@ -169,3 +169,19 @@ def test_closed_form_least_eigenvalue():
     ref = np.linalg.eigvalsh(a)[:, 0]
     top = np.linalg.eigvalsh(a)[:, -1]
     assert np.all(np.abs(eigvalsh3_min(a) - ref) <= 1e-12 * top)
+
+
+def test_the_least_eigenvalue_stays_accurate_when_the_two_smallest_meet():
+    """A symmetric robot at a symmetric pose (the Delta at (0, 0, z)) has a double smallest
+    eigenvalue, where Smith's formula alone keeps only half the digits: the result must still
+    match LAPACK to 1e-12 of itself."""
+    from model.stiffness_indices import eigvalsh3_min
+
+    rng = np.random.default_rng(4)
+    q, _ = np.linalg.qr(rng.normal(size=(500, 3, 3)))
+    lam = np.sort(rng.uniform(1e5, 2e6, size=(500, 3)), axis=-1)
+    lam[:, 1] = lam[:, 0] * (1 + rng.choice([0.0, 1e-12, 1e-9, 1e-7], size=500))  # (nearly) double
+    a = q @ (lam[..., None] * np.swapaxes(q, -1, -2))
+    a = 0.5 * (a + np.swapaxes(a, -1, -2))
+    ref = np.linalg.eigvalsh(a)[:, 0]
+    assert np.max(np.abs(eigvalsh3_min(a) - ref) / ref) < 1e-12

@@ -106,7 +106,8 @@ class MemberJoint(_M):
 class PiJoint(_M):
     """A Π-joint (MODEL.md §3): pivot centres c1 (parent), c2 (child), hinge axis n, short
     side q; each member at c1 + offset q + offset_n n → c2 + offset q + offset_n n, hinged
-    about n at both ends."""
+    about n at both ends; `locked_hinges`: the hinges an actuator holds (on the parent, the
+    child, none or all), rigid in the structure (the joint's freedom stays a limb variable)."""
 
     name: Annotated[str, Field(min_length=1, max_length=100)]
     kind: Literal["Pi"]
@@ -117,6 +118,7 @@ class PiJoint(_M):
     n: Vec3
     q: Vec3
     members: Annotated[list[MemberOnJoint], Field(min_length=1, max_length=16)]
+    locked_hinges: Literal["none", "parent", "child", "all"] = "none"
 
 
 class SPiJoint(_M):
@@ -237,7 +239,7 @@ class RobotDescription(_M):
                     check(m.section, f"joints.{i}.members.{k}.section")
 
     def _expressions_known(self, names: set[str]) -> None:
-        not_numbers = {"name", "parent", "child", "kind", "section", "body", "motion", "held"}
+        not_numbers = {"name", "parent", "child", "kind", "section", "body", "motion", "held", "locked_hinges"}
 
         def walk(value, where):
             if isinstance(value, str):

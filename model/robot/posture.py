@@ -185,8 +185,10 @@ def robot_structure(robot: CompiledRobot, q: list[np.ndarray], pose) -> Structur
                 a = _apply(rp, pp, c1 + off * qv + off_n * nv)
                 b = _apply(rc, pc, c2 + off * qv + off_n * nv)
                 n = np.einsum("...ij,...j->...i", rp, nv)
-                members.append(_member(name, a, b, n, sec, ax, MemberEnd(j.parent, a, "R", n),
-                                       MemberEnd(j.child, b, "R", n)))
+                lock = j.locked_hinges
+                members.append(_member(name, a, b, n, sec, ax,
+                                       MemberEnd(j.parent, a, "rigid" if lock in ("parent", "all") else "R", n),
+                                       MemberEnd(j.child, b, "rigid" if lock in ("child", "all") else "R", n)))
             else:
                 tv = _col(ja.data["t"], ax)
                 a = _apply(rp, pp, c1 + off * tv)

@@ -1,0 +1,57 @@
+"""The SMG written as a general description: its generic path (Newton IK, the structure
+layer) against the SMG's own fast path (closed-form IK, interpolated Π-joints), for the
+reference design and a laminate construction, along the cycle (with the platform's rotation)."""
+
+import numpy as np
+import pytest
+
+from model import cycle_poses, evaluate_stiffness, preset
+from model.constructions import with_construction
+from model.dynamics import natural_frequencies
+from model.kinematics import inverse_kinematics as smg_ik
+from model.robot import compile_robot, inverse_kinematics, robot_frequencies, robot_stiffness
+from model.smg_description import smg_description
+
+
+def _designs():
+    ref = preset()
+    composite = with_construction(with_construction(ref, "proximal", "two-boxes"), "distal", "three-tubes")
+    return [ref, composite]
+
+
+def _poses(design):
+    cyc = cycle_poses(np.array(design.reference_pose.as_tuple()), design.geometry.rotation_ratio, 13)
+    extra = np.array([[0.28, 0.05, 0.96, 0.3], [0.33, -0.08, 1.02, -0.4], [0.3, 0.0, 2.5, 0.0]])  # last: out of reach
+    return np.concatenate([cyc, extra])
+
+
+@pytest.mark.parametrize("design", _designs(), ids=["reference", "composite"])
+def test_the_generic_path_equals_the_smg_fast_path(design):
+    poses = _poses(design)
+    a, b = robot_stiffness(smg_description(design), poses), evaluate_stiffness(design, poses)
+    assert np.array_equal(a.ok, b.ok) and not a.ok[0, -1] and a.ok[0, :-1].all()
+    ok = b.ok
+    scale = np.sqrt(np.abs(np.einsum("...ii->...i", b.K[ok])))
+    err = np.abs(a.K[ok] - b.K[ok]) / (scale[..., :, None] * scale[..., None, :])
+    assert err.max() < 1e-12, err.max()
+    fa, fb = robot_frequencies(smg_description(design), poses[:6]), natural_frequencies(design, poses[:6])
+    assert fa.frequencies_hz.shape[-1] == 20
+    assert np.max(np.abs(fa.frequencies_hz - fb.frequencies_hz) / fb.frequencies_hz) < 1e-10
+
+
+def test_generic_ik_equals_the_smg_closed_form():
+    design = preset()
+    poses = _poses(design)[:-1]
+    from model.batch import DesignBatch
+
+    g = DesignBatch.from_designs(design).geometry
+    theta, ok = smg_ik(g, poses)
+    home = smg_ik(g, np.array(design.reference_pose.as_tuple()))[0].reshape(2, 4)
+    ik = inverse_kinematics(compile_robot(smg_description(design)), poses[None])
+    assert ok.all() and ik.ok.all()
+    for j in range(2):
+        q = ik.q[j][0]  # base angle, proximal Π, distal Π, wrist
+        dth = np.angle(np.exp(1j * (theta[:, j, :] - home[j])))  # angle differences, wrapped
+        assert np.max(np.abs(q[:, 0] - dth[:, 0])) < 1e-10
+        assert min(np.max(np.abs(q[:, 1] - s * dth[:, 1])) for s in (1, -1)) < 1e-10
+        assert min(np.max(np.abs(q[:, 2] - s * dth[:, 2])) for s in (1, -1)) < 1e-10
