@@ -141,3 +141,8 @@ def test_expressions_are_arithmetic_only():
     for bad in ("__import__('os')", "L.real", "[1, 2]", "L if L else 0", "lambda: 0", "a[0]"):
         with pytest.raises(ExpressionError):
             evaluate(bad, {"L": 1.0, "a": 1.0})
+
+
+def test_the_published_json_schema_is_the_models():
+    schema = json.loads((Path(__file__).resolve().parents[1] / "docs" / "robot-description.schema.json").read_text())
+    assert schema == RobotDescription.model_json_schema()

@@ -5,7 +5,8 @@ For a platform pose (its motion type's coordinates: x, y, z for 3T; x, y, z, φ 
 x, y, z and a rotation vector for 6), every limb's variables q solve
 ``g_limb(q) = g_platform``.  Newton's method (Gauss–Newton on the pose error at the TCP,
 ``[θ; δ]``, with the limb's Jacobian of current twists) starts from the home configuration
-(q = 0), so the branch is the description's; a fixed budget of iterations, batched over
+(q = 0), so the branch is the description's; a fixed budget of iterations (stopping early
+once every item has converged far below the tolerance), batched over
 designs × poses; a pose whose loops do not close within the tolerance is unreachable, with
 the reason and the residual.  Lengths in m, angles in rad.
 """
@@ -160,6 +161,8 @@ def inverse_kinematics(robot: CompiledRobot, pose, iterations: int = MAX_ITERATI
             ch = limb_chain(robot, li, q, extra)
             tcp_now = np.einsum("...ij,...j->...i", ch.end_rot, np.broadcast_to(tcp, ch.end_pos.shape)) + ch.end_pos
             err = np.concatenate([rotation_vector(rot_t @ np.swapaxes(ch.end_rot, -1, -2)), tcp_t - tcp_now], -1)
+            if np.max(np.abs(err), initial=0.0) < 1e-3 * TOLERANCE:  # every item converged: stop early
+                break
             j = _jacobian(ch, factors, nv, tcp_now)
             jt = np.swapaxes(j, -1, -2)
             a = jt @ j
