@@ -37,8 +37,8 @@ from pydantic import ValidationError
 
 from model import SMGDesign, describe_validation_error, evaluate_stiffness, preset, stiffness_improvement_index
 from model.constructions import AXES, comparison_table, construction_materials, construction_warnings
+from model.cycle import cycle_times
 from model.laminate import PlyArrays, laminate
-from model.test_cycle import cycle_times
 
 #: The most samples of the test cycle `smg stiffness --cycle` evaluates (about 1.6 GB of memory).
 MAX_CYCLE_SAMPLES = 100_000

@@ -8,9 +8,9 @@ import math
 
 import numpy as np
 
+from model.cycle import cycle_times
 from model.delta import DeltaDesign, delta_frequencies, delta_stiffness
 from model.robot import RobotDescription, robot_frequencies, robot_stiffness
-from model.test_cycle import cycle_times
 
 __all__ = ["delta_stiffness_rows", "delta_frequency_rows", "delta_table", "stiffness_rows", "frequency_rows",
            "table", "pose_keys"]

@@ -5,10 +5,10 @@ The public entry point is :func:`evaluate_stiffness`.
 """
 
 from .batch import DesignBatch
+from .cycle import cycle_poses, cycle_times
 from .design import SMGDesign, describe_validation_error, design_from_thesis_vector, preset
 from .evaluate import StiffnessResult, evaluate_stiffness
 from .stiffness_indices import stiffness_improvement_index, stiffness_indices
-from .test_cycle import cycle_poses, cycle_times
 
 __all__ = [
     "DesignBatch",

@@ -1,4 +1,4 @@
-"""The batched elastostatic evaluator: the one public entry point (issue 2, item 8).
+"""The batched elastostatic evaluator: the one public entry point.
 
 ``evaluate_stiffness(designs, poses)`` takes a batch of designs and a batch of poses
 (shared, or different per design) and returns the 6×6 Cartesian stiffness at P with
@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .batch import JOINTS, LIMBS, DesignBatch
+from .cycle import cycle_poses
 from .design import SMGDesign
 from .kinematics import inverse_kinematics, parallel_singularity_margin
 from .pi_joint import FLATTENED_TOL
@@ -24,7 +25,6 @@ from .smg_stiffness import (
     shear_angles,
 )
 from .stiffness_indices import stiffness_indices
-from .test_cycle import cycle_poses
 
 __all__ = ["StiffnessResult", "evaluate_stiffness", "as_batch", "postures", "pi_joints_at", "Postures",
            "FOURIER_MIN_POSES"]

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .test_cycle import LIFT_Z, PERIOD, cycle_profile
+from .cycle import LIFT_Z, PERIOD, cycle_profile
 
 __all__ = ["MOTIONS", "CycleHarmonics", "cycle_harmonics", "resonance_check", "FUNDAMENTAL_HZ"]
 

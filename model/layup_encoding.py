@@ -1,4 +1,4 @@
-"""A Π-joint construction as a vector of mixed variables, for the optimiser (issue 3, item 7).
+"""A Π-joint construction as a vector of mixed variables, for the optimiser (thesis Ch. 6).
 
 Variables (in this order; choices are integer indices into their option lists):
 

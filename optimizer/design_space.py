@@ -1,4 +1,4 @@
-"""Design spaces: decision vectors ↔ designs (issue 5, item 2).
+"""Design spaces: decision vectors ↔ designs (thesis (5.10)).
 
 * `thesis`: ``[l0, θ2, θ3, w_II, a_II]`` (m, rad; bounds in the spec in degrees) (5.10);
   l2, l3 follow from the reference pose (5.8–5.9); a vector giving l2 or l3 ≤ 0 is kept,

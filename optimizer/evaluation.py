@@ -1,4 +1,4 @@
-"""Objectives and constraints of a whole population, batched (issue 5, item 3).
+"""Objectives and constraints of a whole population, batched.
 
 Each objective's natural value (κ_t in N, κ_r in N·m, moving mass in kg, the lowest
 natural frequency in Hz, the workspace volume in m³) is normalised by the base design's

@@ -1,5 +1,5 @@
 """The optimisation run: a pymoo batch Problem, NSGA-II in an ask/tell loop, history,
-checkpoints and the Pareto front (issue 5, items 1, 6–8).
+checkpoints and the Pareto front.
 
 No I/O here: a checkpoint is bytes (`OptimizationRun.state`, a data-only JSON document,
 see optimizer.checkpoint), which the caller stores; `OptimizationRun.from_state` rebuilds

@@ -76,7 +76,7 @@ def test_static_torques_equal_virtual_work():
 
 def test_joint_rates_against_finite_differences():
     """Analytic θ̇, θ̈ of the inverse kinematics against central differences (h = 1e-6 s)."""
-    from model.test_cycle import LIFT_Z, cycle_profile
+    from model.cycle import LIFT_Z, cycle_profile
 
     d = preset()
     b = DesignBatch.from_designs(d)

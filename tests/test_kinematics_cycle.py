@@ -5,9 +5,9 @@ import pytest
 
 from model import cycle_poses, design_from_thesis_vector, evaluate_stiffness, preset
 from model.batch import DesignBatch
+from model.cycle import TAU, cycle_profile, cycle_times
 from model.design import thesis_link_lengths
 from model.kinematics import forward_kinematics, inverse_kinematics
-from model.test_cycle import TAU, cycle_profile, cycle_times
 
 
 def geometry():

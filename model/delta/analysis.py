@@ -11,10 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..cycle import cycle_profile, cycle_times
 from ..inertia import generalized_eigh
 from ..stiffness_indices import stiffness_indices
 from ..structure import describe_mechanism, frequencies_from_eigenvalues
-from ..test_cycle import cycle_profile, cycle_times
 from .design import DeltaDesign
 from .kinematics import inverse_kinematics
 from .structure import ELBOWS, PLATFORM, DeltaBatch, delta_structure

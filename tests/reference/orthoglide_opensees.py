@@ -48,7 +48,8 @@ The FE model (orthoglide.md §2)
     TCP is the Schur complement onto the platform's SAD; frequencies from scipy's ``eigh``.
   - ``method="penalty"``: plain OpenSees, the joint springs are penalties (``PENALTY_T`` N/m,
     ``PENALTY_R`` N·m/rad); K = C⁻¹ from six unit loads at the TCP node (static analyses),
-    frequencies from ``eigen('-fullGenLapack')``.  Error against "exact" ~1e-9 (scaled).
+    frequencies from ``eigen('-fullGenLapack')`` (softer penalties ``PENALTY_*_EIGEN``).  Against
+    "exact": K within ~3e-7 (scaled), frequencies within ~1e-6 (relative).
 
 Dynamics (orthoglide.md §4): members massless (``lumped=True``: half of each member's mass as a
 point mass at each hinge point, on the block there); each body's mass at its centre of mass (the
@@ -83,9 +84,14 @@ E_AX = (_EYE[0], _EYE[1], _EYE[2])  # e_i, limb i = 0, 1, 2
 Q_AX = (_EYE[2], _EYE[0], _EYE[1])  # q_i (cyclic)
 # OpenSees node freedoms ux uy uz rx ry rz  ->  ours rx ry rz ux uy uz (MODEL.md §1).
 _PERM = np.array([3, 4, 5, 0, 1, 2])
-# Penalty springs of the R_i,2 revolutes for method="penalty" (N/m, N·m/rad); see module docstring.
+# Penalty springs of the R_i,2 revolutes for method="penalty" (N/m, N·m/rad): the penalty error
+# falls as 1/k and round-off grows with k; these minimise the sum (scaled error of K <= ~3e-7).
 PENALTY_T = 1.0e15
 PENALTY_R = 1.0e13
+# The same for eigen('-fullGenLapack'): its QZ algorithm loses relative accuracy in the lowest
+# eigenvalues as the penalty modes' eigenvalues grow, so softer penalties are best (~6e-7 in Hz).
+PENALTY_T_EIGEN = 1.0e14
+PENALTY_R_EIGEN = 1.0e11
 # Joint-spring stiffness for method="exact": any positive value; the exact transformation makes it
 # store no energy, it only keeps the OpenSees system matrix non-singular.
 TIE_K = 1.0
@@ -504,7 +510,8 @@ def coordinate_names(design: Mapping) -> list[str]:
     return names
 
 
-def elastodynamic_matrices(design: Mapping, P, lumped: bool = False, dynamics: bool = True) -> tuple[np.ndarray, np.ndarray]:
+def elastodynamic_matrices(design: Mapping, P, lumped: bool = False,
+                           dynamics: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """(K, M) of orthoglide.md §4 in the coordinates of :func:`coordinate_names`, exact.
 
     Coordinates: the platform's SAD [θ; δ] at the TCP P (6), α_i (the proximal blocks' angles
@@ -616,7 +623,8 @@ def cartesian_stiffness(design: Mapping, P, method: str = "exact") -> np.ndarray
     raise ValueError(f"unknown method {method!r}")
 
 
-def natural_frequencies(design: Mapping, P, n: int = 6, lumped: bool = False, method: str = "exact") -> np.ndarray:
+def natural_frequencies(design: Mapping, P, n: int = 6, lumped: bool = False,
+                        method: str = "exact") -> np.ndarray:
     """The n lowest natural frequencies (Hz, ascending) of orthoglide.md §4 at TCP position P.
 
     Massless members (``lumped``: half of each member's mass at each hinge point, on its block);
@@ -634,7 +642,7 @@ def natural_frequencies(design: Mapping, P, n: int = 6, lumped: bool = False, me
         Kc = _schur(K, massive)
         lam = sla.eigh(Kc, M[np.ix_(massive, massive)], eigvals_only=True)[:n]
     elif method == "penalty":
-        _build_model(design, P, joint_k=(PENALTY_T, PENALTY_R), dynamics=True, lumped=lumped)
+        _build_model(design, P, joint_k=(PENALTY_T_EIGEN, PENALTY_R_EIGEN), dynamics=True, lumped=lumped)
         _setup()
         lam = np.array(ops.eigen("-fullGenLapack", int(n)), dtype=float)
         ops.wipe()
