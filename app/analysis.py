@@ -15,12 +15,12 @@ from pathlib import Path
 import numpy as np
 
 from model import SMGDesign, evaluate_stiffness
-from model.constraint_wrenches import ACTUATOR_NAMES, JOINT_NAMES, constraint_wrench_analysis
-from model.constructions import AXES, moving_mass
 from model.cycle import cycle_profile, cycle_times
-from model.dynamics import natural_frequencies
 from model.fourier import MOTIONS, cycle_harmonics, resonance_check
-from model.sensitivity import stiffness_sensitivity
+from model.smg.constraint_wrenches import ACTUATOR_NAMES, JOINT_NAMES, constraint_wrench_analysis
+from model.smg.constructions import AXES, moving_mass
+from model.smg.dynamics import natural_frequencies
+from model.smg.sensitivity import stiffness_sensitivity
 
 from .files import json_safe, temporary_name
 

@@ -32,8 +32,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from model import SMGDesign, describe_validation_error, evaluate_stiffness, preset
-from model.constructions import construction_presets
 from model.robots import ROBOT_PRESETS, any_preset, design_from_data
+from model.smg.constructions import construction_presets
 from optimizer import PRESETS as RUN_PRESETS
 from optimizer import resolve_spec
 from optimizer.evaluation import front_columns
@@ -364,7 +364,7 @@ def _evaluate(req: EvaluateRequest) -> dict:
     res = evaluate_stiffness(design, poses, cycle=req.cycle)
     freq = None
     if req.frequencies:
-        from model.dynamics import natural_frequencies
+        from model.smg.dynamics import natural_frequencies
 
         freq = natural_frequencies(design, poses, cycle=req.cycle, lumped=req.lumped)
     out = []

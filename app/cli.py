@@ -36,9 +36,9 @@ import numpy as np
 from pydantic import ValidationError
 
 from model import SMGDesign, describe_validation_error, evaluate_stiffness, preset, stiffness_improvement_index
-from model.constructions import AXES, comparison_table, construction_materials, construction_warnings
 from model.cycle import cycle_times
-from model.laminate import PlyArrays, laminate
+from model.members.laminate import PlyArrays, laminate
+from model.smg.constructions import AXES, comparison_table, construction_materials, construction_warnings
 
 #: The most samples of the test cycle `smg stiffness --cycle` evaluates (about 1.6 GB of memory).
 MAX_CYCLE_SAMPLES = 100_000
@@ -261,7 +261,7 @@ def cmd_constructions(args) -> int:
 
 
 def _ply_material(name: str):
-    from model.design import PlyMaterial
+    from model.parts import PlyMaterial
 
     lib = construction_materials()
     if name not in lib or lib[name]["kind"] != "ply":
@@ -308,7 +308,7 @@ def cmd_laminate(args) -> int:
 
 
 def cmd_frequencies(args) -> int:
-    from model.dynamics import natural_frequencies
+    from model.smg.dynamics import natural_frequencies
 
     design = load_any_design(args.design)
     other = not isinstance(design, SMGDesign)

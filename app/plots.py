@@ -8,9 +8,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from model.constraint_wrenches import ACTUATOR_NAMES, JOINT_NAMES  # noqa: E402
-from model.constructions import AXES  # noqa: E402
 from model.fourier import FUNDAMENTAL_HZ, MOTIONS  # noqa: E402
+from model.smg.constraint_wrenches import ACTUATOR_NAMES, JOINT_NAMES  # noqa: E402
+from model.smg.constructions import AXES  # noqa: E402
 
 __all__ = ["all_figures", "close", "pareto_png"]
 

@@ -25,7 +25,7 @@ import numpy as np  # noqa: E402
 from bench_stiffness import RateTable, random_vectors, timed  # noqa: E402
 
 from model import DesignBatch, cycle_poses, evaluate_stiffness, preset  # noqa: E402
-from model.dynamics import natural_frequencies  # noqa: E402
+from model.smg.dynamics import natural_frequencies  # noqa: E402
 
 
 def main() -> int:

@@ -4,10 +4,11 @@ Pure functions over NumPy arrays, batched over a leading designs × poses axis.
 The public entry point is :func:`evaluate_stiffness`.
 """
 
-from .batch import DesignBatch
 from .cycle import cycle_poses, cycle_times
-from .design import SMGDesign, describe_validation_error, design_from_thesis_vector, preset
-from .evaluate import StiffnessResult, evaluate_stiffness
+from .parts import describe_validation_error
+from .smg.batch import DesignBatch
+from .smg.design import SMGDesign, design_from_thesis_vector, preset
+from .smg.evaluate import StiffnessResult, evaluate_stiffness
 from .stiffness_indices import stiffness_improvement_index, stiffness_indices
 
 __all__ = [

@@ -9,9 +9,9 @@ from functools import cache
 from importlib import resources
 
 from .delta.design import DELTA_PRESETS, DeltaDesign, delta_preset
-from .design import PRESETS as SMG_PRESETS
-from .design import SMGDesign, preset
 from .robot.description import RobotDescription
+from .smg.design import PRESETS as SMG_PRESETS
+from .smg.design import SMGDesign, preset
 
 __all__ = ["design_from_data", "any_preset", "ROBOT_PRESETS", "FAMILIES", "AnyDesign", "DESCRIPTION_PRESETS",
            "stiffness", "frequencies", "as_description"]
@@ -57,7 +57,7 @@ def _family(designs):
     for kind in (SMGDesign, DeltaDesign, RobotDescription):
         if isinstance(first, kind):
             return kind
-    from .batch import DesignBatch
+    from .smg.batch import DesignBatch
 
     if isinstance(first, DesignBatch):
         return SMGDesign
@@ -71,7 +71,7 @@ def stiffness(designs, poses=None, *, cycle: int | None = None):
     every result has names, poses, K, kappa_t, kappa_r, lambda_min_k22, lambda_min_k11, ok, reason."""
     family = _family(designs)
     if family is SMGDesign:
-        from .evaluate import evaluate_stiffness
+        from .smg.evaluate import evaluate_stiffness
 
         return evaluate_stiffness(designs, poses, cycle=cycle)
     if family is DeltaDesign:
@@ -87,7 +87,7 @@ def frequencies(designs, poses=None, *, cycle: int | None = None, lumped: bool =
     """Natural frequencies (Hz, lowest first) for designs of any one family (as `stiffness`)."""
     family = _family(designs)
     if family is SMGDesign:
-        from .dynamics import natural_frequencies
+        from .smg.dynamics import natural_frequencies
 
         return natural_frequencies(designs, poses, cycle=cycle, lumped=lumped)
     if family is DeltaDesign:
@@ -107,6 +107,6 @@ def as_description(design) -> RobotDescription:
         from .delta.description import delta_description
 
         return delta_description(design)
-    from .smg_description import smg_description
+    from .smg.description import smg_description
 
     return smg_description(design)

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from model import DesignBatch, SMGDesign, design_from_thesis_vector
-from model.constructions import with_construction
-from model.layup_encoding import LayupEncoding
+from model.members.layup_encoding import LayupEncoding
+from model.smg.constructions import with_construction
 
 from .spec import DesignSpaceSpec
 

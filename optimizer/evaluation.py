@@ -19,10 +19,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from model import evaluate_stiffness
-from model.constructions import joint_masses
-from model.dynamics import natural_frequencies
-from model.evaluate import postures
-from model.workspace import workspace_volume
+from model.smg.constructions import joint_masses
+from model.smg.dynamics import natural_frequencies
+from model.smg.evaluate import postures
+from model.smg.workspace import workspace_volume
 
 from .design_space import DesignSpace
 from .spec import OBJECTIVES, RunSpec

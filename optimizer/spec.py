@@ -15,7 +15,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from model.design import SMGDesign
+from model.smg.design import SMGDesign
 
 __all__ = ["RunSpec", "ObjectiveSpec", "PRESETS", "resolve_spec", "run_spec_schema", "OBJECTIVES"]
 
@@ -172,7 +172,7 @@ class RunSpec(_M):
         return self
 
     def _materials_known(self) -> None:
-        from model.constructions import construction_materials
+        from model.smg.constructions import construction_materials
 
         known = set(construction_materials())
         if not isinstance(self.base_design, str):

@@ -8,7 +8,7 @@ import pytest
 
 from app.cli import main
 from model import preset
-from model.dynamics import natural_frequencies
+from model.smg.dynamics import natural_frequencies
 
 
 def test_analyze_writes_plots_and_histories(tmp_path, capsys):

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from model import DesignBatch, preset
-from model.constraint_wrenches import JOINT_NAMES, constraint_wrench_analysis
-from model.kinematics import inverse_kinematics, inverse_kinematics_rates, limb_points
+from model.smg.constraint_wrenches import JOINT_NAMES, constraint_wrench_analysis
+from model.smg.kinematics import inverse_kinematics, inverse_kinematics_rates, limb_points
 
 
 @pytest.fixture(scope="module")

@@ -9,8 +9,11 @@ from fe_models import add_pi_joint
 
 from app.cli import main
 from model import DesignBatch, evaluate_stiffness, preset
-from model.batch import section_properties
-from model.constructions import (
+from model.members.laminate import PlyArrays, laminate
+from model.members.layup_encoding import LayupEncoding
+from model.members.properties import section_properties
+from model.parts import PiJointSpec
+from model.smg.constructions import (
     AXES,
     clamped_diagonal,
     comparison_table,
@@ -18,9 +21,6 @@ from model.constructions import (
     construction_warnings,
     with_construction,
 )
-from model.design import PiJointSpec
-from model.laminate import PlyArrays, laminate
-from model.layup_encoding import LayupEncoding
 
 
 def test_presets_cover_the_thesis_variants():

@@ -6,10 +6,10 @@ from fe_models import add_body_masses, smg_frame
 from test_smg_stiffness import ASYM, MID, PICK, REF
 
 from model import DesignBatch, evaluate_stiffness, preset
-from model.dynamics import dynamics_assembly, natural_frequencies, robot_dynamics
-from model.evaluate import pi_joints_at, postures
-from model.kinematics import LimbPoints, limb_points
-from model.smg_stiffness import pi_joints_in_f0
+from model.smg.dynamics import dynamics_assembly, natural_frequencies, robot_dynamics
+from model.smg.evaluate import pi_joints_at, postures
+from model.smg.kinematics import LimbPoints, limb_points
+from model.smg.stiffness import pi_joints_in_f0
 
 
 @pytest.mark.parametrize("pose", [REF, MID, PICK, ASYM], ids=["reference", "mid-cycle", "pick", "asymmetric"])

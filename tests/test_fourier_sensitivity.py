@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 
 from model import preset, stiffness_indices
-from model.evaluate import pi_joints_at, postures
 from model.fourier import FUNDAMENTAL_HZ, cycle_harmonics, resonance_check
-from model.kinematics import limb_points
-from model.sensitivity import parameter_perturbations, stiffness_sensitivity
-from model.smg_stiffness import pi_joints_in_f0, robot_assembly
+from model.smg.evaluate import pi_joints_at, postures
+from model.smg.kinematics import limb_points
+from model.smg.sensitivity import parameter_perturbations, stiffness_sensitivity
+from model.smg.stiffness import pi_joints_in_f0, robot_assembly
 
 
 @pytest.fixture(scope="module")

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from model import cycle_poses, design_from_thesis_vector, evaluate_stiffness, preset
-from model.batch import DesignBatch
 from model.cycle import TAU, cycle_profile, cycle_times
-from model.design import thesis_link_lengths
-from model.kinematics import forward_kinematics, inverse_kinematics
+from model.smg.batch import DesignBatch
+from model.smg.design import thesis_link_lengths
+from model.smg.kinematics import forward_kinematics, inverse_kinematics
 
 
 def geometry():
@@ -139,7 +139,7 @@ def test_stiffness_collapses_at_the_parallel_singularity():
 
 def _signed(d, phi):
     """Signed version of the margin's cosine: a·b/(|a||b|)-style angle crossing zero."""
-    from model.kinematics import inverse_kinematics as ik
+    from model.smg.kinematics import inverse_kinematics as ik
 
     g = DesignBatch.from_designs(d).geometry.map(lambda a: a[0])
     th, _ = ik(g, np.array([0.3, 0.0, 0.991, phi]))
@@ -170,8 +170,9 @@ def test_vectorized_thesis_batch_equals_one_design_at_a_time():
 
 def test_length_scaling_of_articulated_members_equals_the_engine():
     """Euler–Bernoulli members scale exactly with length, hinge condensation included."""
-    from model.batch import JointConstruction, length_scaling
-    from model.pi_joint import articulated_members
+    from model.members.pi_joint import articulated_members
+    from model.members.properties import length_scaling
+    from model.smg.batch import JointConstruction
 
     for joint in ("proximal", "distal"):
         c = JointConstruction.from_designs([preset()], joint)

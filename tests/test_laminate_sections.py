@@ -9,11 +9,11 @@ from fe_models import add_pi_joint
 from pydantic import ValidationError
 
 from model import DesignBatch, SMGDesign, describe_validation_error, preset
-from model.batch import section_properties
-from model.constructions import joint_masses, moving_mass, with_construction
-from model.laminate import PlyArrays, abd, laminate, ply_q, rotated_q
-from model.pi_joint import pi_joint_stiffness
-from model.sections import laminate_box_section, laminate_tube_section, rect_tube_section
+from model.members.laminate import PlyArrays, abd, laminate, ply_q, rotated_q
+from model.members.pi_joint import pi_joint_stiffness
+from model.members.properties import section_properties
+from model.members.sections import laminate_box_section, laminate_tube_section, rect_tube_section
+from model.smg.constructions import joint_masses, moving_mass, with_construction
 from model.springs import beam_stiffness_local, free_free_from_clamped
 
 LTM25 = PlyArrays(*map(np.asarray, (130e9, 10e9, 2.14e9, 0.3, 1547.0, 0.00017)))

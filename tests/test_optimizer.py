@@ -9,7 +9,7 @@ from pydantic import ValidationError
 
 from app.cli import main
 from model import DesignBatch, describe_validation_error, design_from_thesis_vector, evaluate_stiffness, preset
-from model.workspace import WorkspaceLimits, lens_area, workspace_volume, workspace_volume_grid
+from model.smg.workspace import WorkspaceLimits, lens_area, workspace_volume, workspace_volume_grid
 from optimizer import OptimizationRun, SMGProblem, resolve_spec, run_spec_schema
 
 SMALL = {"preset": "thesis", "algorithm": {"population": 12, "generations": 4, "seed": 3}, "checkpoint_every": 2}
@@ -87,8 +87,8 @@ def test_workspace_against_a_grid_count():
 
 def test_reference_cycle_lies_within_the_limits():
     from model import cycle_poses
-    from model.kinematics import inverse_kinematics
-    from model.workspace import within_limits
+    from model.smg.kinematics import inverse_kinematics
+    from model.smg.workspace import within_limits
 
     b = DesignBatch.from_designs(preset())
     g = _geometry(preset())
@@ -207,7 +207,7 @@ def test_every_objective_and_the_frequency_constraint():
     res = OptimizationRun(spec).run()
     rows = res.rows()
     assert rows and {"kappa_t_cycle_mean", "frequency_cycle_min", "workspace", "mass"} <= set(rows[0])
-    from model.dynamics import natural_frequencies
+    from model.smg.dynamics import natural_frequencies
 
     r = rows[0]
     d = design_from_thesis_vector([r["l0"], np.radians(r["theta2_deg"]), np.radians(r["theta3_deg"]),

@@ -6,8 +6,7 @@ from fe_frame import Frame, scaled_error
 from fe_models import add_pi_joint
 
 from model import preset
-from model.batch import joint_members
-from model.pi_joint import (
+from model.members.pi_joint import (
     PiJointMembers,
     articulated_members,
     member_stiffness_local,
@@ -18,6 +17,7 @@ from model.pi_joint import (
     pi_joint_stiffness,
 )
 from model.screws import transfer
+from model.smg.batch import joint_members
 
 EA, GJ, EIN, EIP, L, S = 3.0e7, 2.0e3, 9.0e3, 4.0e3, 0.4, 0.1
 
@@ -131,7 +131,7 @@ def test_pi_joint_against_opensees(joint, locked, shear_deg):
     length = design["geometry"]["l2" if joint == "proximal" else "l3"]
     c1, d, n, q = joint_in_f0(shear_deg)
     c2 = c1 + length * d
-    from model.design import SMGDesign
+    from model.smg.design import SMGDesign
 
     dd = SMGDesign.model_validate(dict(design, **{joint: spec}))
     members, _ = joint_members([dd], joint)

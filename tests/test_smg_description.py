@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from model import cycle_poses, evaluate_stiffness, preset
-from model.constructions import with_construction
-from model.dynamics import natural_frequencies
-from model.kinematics import inverse_kinematics as smg_ik
 from model.robot import compile_robot, inverse_kinematics, robot_frequencies, robot_stiffness
-from model.smg_description import smg_description
+from model.smg.constructions import with_construction
+from model.smg.description import smg_description
+from model.smg.dynamics import natural_frequencies
+from model.smg.kinematics import inverse_kinematics as smg_ik
 
 
 def _designs():
@@ -42,7 +42,7 @@ def test_the_generic_path_equals_the_smg_fast_path(design):
 def test_generic_ik_equals_the_smg_closed_form():
     design = preset()
     poses = _poses(design)[:-1]
-    from model.batch import DesignBatch
+    from model.smg.batch import DesignBatch
 
     g = DesignBatch.from_designs(design).geometry
     theta, ok = smg_ik(g, poses)

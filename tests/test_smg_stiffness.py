@@ -7,9 +7,9 @@ from fe_models import smg_frame
 
 from model import DesignBatch, design_from_thesis_vector, evaluate_stiffness, preset, stiffness_indices
 from model.cycle import cycle_poses
-from model.kinematics import LimbPoints, inverse_kinematics, limb_points
 from model.screws import transfer
-from model.smg_stiffness import cartesian_stiffness, limb_pi_joint_stiffness, pi_joints_in_f0, robot_assembly
+from model.smg.kinematics import LimbPoints, inverse_kinematics, limb_points
+from model.smg.stiffness import cartesian_stiffness, limb_pi_joint_stiffness, pi_joints_in_f0, robot_assembly
 
 REF = (0.3, 0.0, 0.991, 0.0)
 MID = tuple(cycle_poses(np.array(REF), 2.0, 5)[1])  # t = 0.125: limbs coplanar, 25 mm up

@@ -14,16 +14,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from ..design import (
-    SECTION_MATERIAL_KIND,
-    BodyData,
-    FiniteFloat,
-    Material,
-    NonNegFloat,
-    PositiveFloat,
-    Section,
-    _Model,
-)
+from ..parts import SECTION_MATERIAL_KIND, BodyData, FiniteFloat, Material, NonNegFloat, PositiveFloat, Section, _Model
 
 __all__ = ["DeltaDesign", "DeltaGeometry", "DELTA_PRESETS", "delta_preset"]
 

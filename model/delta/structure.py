@@ -16,9 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..batch import section_properties
 from ..inertia import frame_inertia
-from ..sections import SectionProperties
+from ..members.properties import section_properties
+from ..members.sections import SectionProperties
 from ..springs import beam_stiffness
 from ..structure import GROUND, FlexibleMember, GroundedSpring, MemberEnd, RigidBody, Structure
 from .design import DeltaDesign

@@ -19,8 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..batch import section_properties
-from ..sections import SectionProperties
+from ..members.properties import section_properties
+from ..members.sections import SectionProperties
 from .description import GROUND, MemberJoint, PairJoint, PiJoint, RobotDescription, SPiJoint
 from .expressions import evaluate
 from .topology import limbs_of

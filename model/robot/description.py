@@ -29,7 +29,7 @@ from typing import Annotated, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from ..design import Material, Section
+from ..parts import Material, Section
 from .expressions import ExpressionError, parse_expression
 
 __all__ = ["RobotDescription", "Value", "Vec3", "PAIR_KINDS", "MEMBER_JOINTS", "GROUND"]
@@ -216,7 +216,7 @@ class RobotDescription(_M):
                                      "(a flattened parallelogram)")
 
     def _sections_known(self) -> None:
-        from ..design import SECTION_MATERIAL_KIND
+        from ..parts import SECTION_MATERIAL_KIND
 
         def check(sec, where):
             if isinstance(sec, str):

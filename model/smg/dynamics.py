@@ -18,11 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .assembly import Assembly
+from ..assembly import Assembly
+from ..inertia import generalized_eigh, point_mass_inertia, rigid_body_inertia
 from .evaluate import Postures, pi_joints_at, postures
-from .inertia import generalized_eigh, point_mass_inertia, rigid_body_inertia
 from .kinematics import E_Z, limb_points
-from .smg_stiffness import limb_rotation, pi_joints_in_f0, robot_assembly
+from .stiffness import limb_rotation, pi_joints_in_f0, robot_assembly
 
 __all__ = [
     "rigid_body_inertia",

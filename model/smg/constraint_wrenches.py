@@ -31,12 +31,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..cycle import LIFT_Z, cycle_profile, cycle_times
+from ..kinematic_pairs import constraint_matrices, freedom_screws, null_screws
 from .batch import DesignBatch
-from .cycle import LIFT_Z, cycle_profile, cycle_times
 from .design import SMGDesign
-from .kinematic_pairs import constraint_matrices, freedom_screws, null_screws
 from .kinematics import E_Z, JointMotion, inverse_kinematics_rates, limb_points
-from .smg_stiffness import limb_rotation
+from .stiffness import limb_rotation
 
 __all__ = [
     "BODY_NAMES",

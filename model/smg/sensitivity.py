@@ -17,12 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..members.pi_joint import joint_frame
+from ..screws import block_rotation
+from ..springs import free_free_from_clamped
 from .evaluate import pi_joints_at, postures
 from .kinematics import limb_points
-from .pi_joint import joint_frame
-from .screws import block_rotation
-from .smg_stiffness import pi_joints_in_f0, robot_assembly
-from .springs import free_free_from_clamped
+from .stiffness import pi_joints_in_f0, robot_assembly
 
 __all__ = ["SensitivityResult", "stiffness_sensitivity", "index_gradients", "parameter_perturbations"]
 

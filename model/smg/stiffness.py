@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import trig_interp
-from .assembly import Assembly
+from .. import trig_interp
+from ..assembly import Assembly
+from ..members.pi_joint import FLATTENED_TOL, joint_frame, pi_joint_fourier, pi_joint_from_fourier, pi_joint_local
+from ..screws import joint_screws, rotate_stiffness, transfer
 from .kinematics import E_Z, GeometryArrays, LimbPoints, base_points, limb_points
-from .pi_joint import FLATTENED_TOL, joint_frame, pi_joint_fourier, pi_joint_from_fourier, pi_joint_local
-from .screws import joint_screws, rotate_stiffness, transfer
 
 __all__ = [
     "limb_pi_joint_stiffness",

@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..robot.description import RobotDescription
 from .batch import DesignBatch
 from .design import SMGDesign
 from .kinematics import E_Z, limb_points
-from .robot.description import RobotDescription
 
 __all__ = ["smg_description"]
 

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .design import PiJointSpec
+from ..parts import PiJointSpec
 
 __all__ = ["LayupEncoding", "KINDS", "ANGLES"]
 

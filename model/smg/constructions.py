@@ -13,9 +13,11 @@ from importlib import resources
 
 import numpy as np
 
-from .batch import JOINTS, DesignBatch, section_laminate
-from .design import PiJointSpec, SMGDesign, preset
-from .pi_joint import pi_joint_local
+from ..members.pi_joint import pi_joint_local
+from ..members.properties import section_laminate
+from ..parts import PiJointSpec
+from .batch import JOINTS, DesignBatch
+from .design import SMGDesign, preset
 
 __all__ = [
     "construction_presets",

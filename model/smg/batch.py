@@ -13,82 +13,21 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from ..members.pi_joint import FLATTENED_TOL, PiJointMembers, articulated_members, member_stiffness_local
+from ..members.properties import length_scaling, section_matrix, section_properties
 from .design import SMGDesign, thesis_link_lengths
 from .kinematics import GeometryArrays, inverse_kinematics
-from .laminate import Laminate, PlyArrays, laminate
-from .pi_joint import FLATTENED_TOL, PiJointMembers, articulated_members, member_stiffness_local
-from .sections import (
-    SectionProperties,
-    laminate_box_section,
-    laminate_tube_section,
-    rect_tube_section,
-    round_section,
-)
-from .springs import free_free_from_clamped
 
 __all__ = [
     "DesignBatch",
     "BodyArrays",
     "BODIES",
     "JointConstruction",
-    "section_properties",
-    "section_matrix",
-    "section_laminate",
     "joint_members",
 ]
 
 LIMBS = ("I", "II")
 JOINTS = ("proximal", "distal")
-
-
-def section_laminate(section, materials) -> Laminate:
-    """CLT of a laminate section's wall (`laminate_tube`, `laminate_box`)."""
-    return laminate(np.array(section.layup, dtype=float), PlyArrays.from_material(materials[section.material]))
-
-
-def section_properties(section, materials) -> SectionProperties:
-    """EA, GJ, EI_n, EI_p, mass/length of one validated section (MODEL.md §10).
-
-    A `matrix` section has no beam properties: zeros, and its mass per length.
-    """
-    kind = section.kind
-    if kind == "matrix":
-        z = np.zeros(())
-        return SectionProperties(z, z, z, z, np.asarray(section.mass_per_length))
-    if kind in ("laminate_tube", "laminate_box"):
-        lam = section_laminate(section, materials)
-        if kind == "laminate_tube":
-            return laminate_tube_section(section.diameter, lam.thickness, lam.Ex, lam.Gxy, lam.mass_per_area)
-        return laminate_box_section(section.width_n, section.depth_p, lam.thickness, lam.Ex, lam.Gxy,
-                                    lam.mass_per_area)
-    mat = materials[section.material]
-    if kind == "round":
-        return round_section(section.diameter, mat.E, mat.G, mat.rho)
-    if kind == "rect_tube":
-        return rect_tube_section(section.width_n, section.depth_p, section.wall, mat.E, mat.G, mat.rho)
-    raise ValueError(f"unknown section kind {kind!r}")  # unreachable after validation
-
-
-def section_matrix(section) -> np.ndarray:
-    """A `matrix` section's member 12×12 in the joint frame (a 6×6 is expanded)."""
-    k = np.array(section.stiffness, dtype=float)
-    if k.shape == (6, 6):
-        k = free_free_from_clamped(k, np.zeros(3), np.array([section.length, 0.0, 0.0]))
-    return k
-
-
-def length_scaling(length) -> np.ndarray:
-    """The factors s_ij = d_i d_j with which an Euler–Bernoulli member's 12×12 at unit length
-    becomes the one at length L: ``K(L) = D K(1) D``, D = diag(d) per end with d = L^-1/2 for
-    the three rotations and the axial displacement and L^-3/2 for the two transverse
-    displacements (EA/L, GJ/L, 4EI/L, 6EI/L², 12EI/L³ all follow).  A Schur complement
-    commutes with such a diagonal congruence, so hinge condensation scales the same way.
-    length (...,) → (..., 12, 12).
-    """
-    length = np.asarray(length, dtype=float)[..., None]
-    r, t = length**-0.5, length**-1.5
-    d = np.concatenate([r, r, r, r, t, t, r, r, r, r, t, t], axis=-1)
-    return d[..., :, None] * d[..., None, :]
 
 
 @dataclass(frozen=True)

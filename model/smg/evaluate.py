@@ -13,18 +13,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..cycle import cycle_poses
+from ..members.pi_joint import FLATTENED_TOL
+from ..stiffness_indices import stiffness_indices
 from .batch import JOINTS, LIMBS, DesignBatch
-from .cycle import cycle_poses
 from .design import SMGDesign
 from .kinematics import inverse_kinematics, parallel_singularity_margin
-from .pi_joint import FLATTENED_TOL
-from .smg_stiffness import (
+from .stiffness import (
     cartesian_stiffness_from_springs,
     limb_fourier_coefficients,
     limb_pi_joint_stiffness,
     shear_angles,
 )
-from .stiffness_indices import stiffness_indices
 
 __all__ = ["StiffnessResult", "evaluate_stiffness", "as_batch", "postures", "pi_joints_at", "Postures",
            "FOURIER_MIN_POSES"]

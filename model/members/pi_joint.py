@@ -28,10 +28,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import trig_interp
-from .assembly import Assembly
-from .screws import rotate_stiffness, transfer
-from .springs import beam_stiffness_local
+from .. import trig_interp
+from ..assembly import Assembly
+from ..screws import rotate_stiffness, transfer
+from ..springs import beam_stiffness_local
 
 __all__ = [
     "PiJointMembers",
