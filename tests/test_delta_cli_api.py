@@ -86,3 +86,21 @@ def test_post_evaluate_accepts_a_delta(tmp_path):
     e = client.post("/evaluate", json={"design": broken}).json()["error"]
     assert e["field"] == "design.geometry.forearm"
     assert "delta-reference" in client.get("/presets").json()["designs"]
+
+
+def test_smg_analyze_writes_the_cycle_analyses_of_a_delta_and_a_description(capsys, tmp_path):
+    import csv
+
+    for name in ("delta-reference", "orthoglide-reference"):
+        out = tmp_path / name
+        rc, text, err = _run(capsys, "analyze", name, "--out", str(out), "--samples", "21", "--json")
+        assert rc == 0, err
+        summary = json.loads(text)
+        assert {p.name for p in out.iterdir()} == {"analysis.json", "cycle.csv", "cycle.png", "frequencies.png",
+                                                   "stiffness.png"}
+        rows = list(csv.DictReader((out / "cycle.csv").open()))
+        assert len(rows) == 21 and summary["all_poses_ok"]
+        kt = [float(r["kappa_t"]) for r in rows]
+        assert summary["kappa_t_min_N"] == pytest.approx(min(kt), rel=1e-9)
+        if name == "delta-reference":  # mirror-symmetric about x–z: both ends of the traverse equally weak
+            assert kt[0] == pytest.approx(kt[10], rel=1e-9) and min(kt) == pytest.approx(kt[0], rel=1e-9)
