@@ -74,6 +74,19 @@ class DeltaBatch:
                    arr(lambda x: x.platform.inertia_diag),
                    np.array([d.reference_pose.as_tuple() for d in designs], dtype=float))
 
+    def take(self, i: int) -> DeltaBatch:
+        """Design i alone (a batch of one)."""
+        def one(x):
+            return np.asarray(x)[i:i + 1]
+
+        def sec(s_):
+            return SectionProperties(*(one(getattr(s_, f)) for f in ("ea", "gj", "ei_n", "ei_p", "mass_per_length")))
+
+        g = DeltaGeometryArrays(*(one(getattr(self.geometry, f)) for f in self.geometry.__dataclass_fields__))
+        return DeltaBatch([self.names[i]], g, sec(self.arm), sec(self.bar), one(self.actuator), one(self.elbow_mass),
+                          one(self.elbow_com), one(self.elbow_inertia), one(self.platform_mass),
+                          one(self.platform_com), one(self.platform_inertia), one(self.reference_pose))
+
     def with_pose_axes(self, n: int) -> DeltaBatch:
         """The per-design arrays with `n` singleton axes after the design axis (for poses)."""
         def ax(x):
