@@ -85,6 +85,56 @@ class SafeJSONRoute(APIRoute):
         return safe_handler
 
 
+class _Gate:
+    """Pure ASGI middleware in front of everything: only the configured host names (a DNS
+    rebinding page names its own), a body over the limit refused (413) — a declared one before
+    it is read, a streamed one as its bytes arrive — and on every response ``nosniff`` and
+    ``X-Frame-Options: DENY``; all errors in JSON."""
+
+    def __init__(self, app, settings: Settings):
+        self.app, self.settings = app, settings
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        headers = dict(scope.get("headers") or [])
+        host = headers.get(b"host", b"").decode("latin-1").strip().lower()
+        name = host[1:].split("]")[0] if host.startswith("[") else host.rsplit(":", 1)[0] if host.count(":") == 1 \
+            else host
+        hosts = self.settings.hosts
+        if "*" not in hosts and name not in hosts:
+            return await _error(400, f"this server does not answer to the host {host[:100]!r}; an operator lists its "
+                                     "public names in SMG_ALLOWED_HOSTS", "host")(scope, receive, send)
+        length = headers.get(b"content-length")
+        if length is not None:
+            try:
+                size = int(length)
+            except ValueError:
+                return await _error(400, "content-length: not a number", "content-length")(scope, receive, send)
+            if size > self.settings.max_request_bytes:
+                return await _error(413, "request body too large")(scope, receive, send)
+
+        received = 0
+        limit = self.settings.max_request_bytes
+
+        async def counted():  # however the body is framed (chunked: no Content-Length)
+            nonlocal received
+            message = await receive()
+            if message["type"] == "http.request":
+                received += len(message.get("body", b""))
+                if received > limit:
+                    raise ApiError(413, "request body too large")
+            return message
+
+        async def secured(message):
+            if message["type"] == "http.response.start":
+                extra = [(b"x-content-type-options", b"nosniff"), (b"x-frame-options", b"DENY")]
+                message = {**message, "headers": list(message.get("headers", [])) + extra}
+            await send(message)
+
+        await self.app(scope, counted, secured)
+
+
 _Finite = Annotated[float, Field(allow_inf_nan=False)]
 
 
@@ -126,15 +176,19 @@ def require_token(request: Request) -> None:
 def same_origin_json(request: Request) -> None:
     """Refuse what a foreign web page can make a browser send: a POST that is not
     `application/json` (forms and `text/plain` need no CORS preflight), or any mutating
-    request whose `Origin` (or `Sec-Fetch-Site`) says it comes from another site."""
+    request whose `Origin` (or, without one, `Referer`, or `Sec-Fetch-Site`) is not this
+    server's own origin (scheme, host and port) or one listed in SMG_ALLOWED_ORIGINS."""
+    own = f"{request.url.scheme}://{request.headers.get('host', '')}".lower()
+    allowed = request.app.state.settings.origins | {own}
     origin = request.headers.get("origin")
-    if origin is not None:
-        allowed = request.app.state.settings.origins
-        host = request.headers.get("host", "")
-        if urlsplit(origin).netloc != host and origin.rstrip("/") not in allowed:
-            raise ApiError(403, f"cross-origin request refused (Origin {origin[:100]}); the page must be served "
-                                "by this server, or the origin listed in SMG_ALLOWED_ORIGINS", "origin")
-    elif request.headers.get("sec-fetch-site") == "cross-site":
+    referer = request.headers.get("referer")
+    if origin is None and referer:
+        parts = urlsplit(referer)
+        origin = f"{parts.scheme}://{parts.netloc}"
+    if origin is not None and origin.rstrip("/").lower() not in allowed:
+        raise ApiError(403, f"cross-origin request refused (from {origin[:100]}); the page must be served "
+                            "by this server, or its origin listed in SMG_ALLOWED_ORIGINS", "origin")
+    if request.headers.get("sec-fetch-site") == "cross-site":
         raise ApiError(403, "cross-site request refused", "origin")
     if request.method == "POST":
         media = request.headers.get("content-type", "").split(";")[0].strip().lower()
@@ -188,6 +242,19 @@ def _size_check(spec, settings: Settings) -> None:
     if est.memory_bytes > settings.max_run_memory_mb * 1024 * 1024:
         raise ApiError(422, f"this run would need {est.describe()}, over this server's limit of "
                             f"{settings.max_run_memory_mb} MB per run; lower {est.field}", est.field)
+    if est.generation_seconds > settings.max_generation_seconds:
+        raise ApiError(422, f"one generation would take about {est.generation_seconds:,.0f} s on one core, over "
+                            f"this server's limit of {settings.max_generation_seconds:g} s (a cancel waits for the "
+                            f"end of a generation); lower {est.time_field}", est.time_field)
+    if est.checkpoint_bytes_written > settings.max_checkpoint_gb * 1e9:
+        raise ApiError(422, f"this run's checkpoints would write about {est.checkpoint_bytes_written / 1e9:,.0f} GB "
+                            f"(each holds the history so far), over this server's limit of "
+                            f"{settings.max_checkpoint_gb:g} GB; raise checkpoint_every or lower algorithm.generations",
+                       "checkpoint_every")
+    if est.seconds > settings.max_run_seconds:
+        raise ApiError(422, f"this run would take about {est.seconds / 3600:,.1f} h on one core, over this server's "
+                            f"limit of {settings.max_run_seconds / 3600:g} h; lower algorithm.generations or "
+                            f"{est.time_field}", "algorithm.generations")
 
 
 def _runs_router(settings: Settings) -> APIRouter:
@@ -223,7 +290,8 @@ def _runs_router(settings: Settings) -> APIRouter:
         _size_check(spec, settings)
         try:
             info = await anyio.to_thread.run_sync(lambda: store_.create_run(
-                spec.model_dump(mode="json"), spec.name, spec.algorithm.generations, settings.max_queued))
+                spec.model_dump(mode="json"), spec.name, spec.algorithm.generations, settings.max_queued,
+                settings.max_runs))
         except QueueFull as e:
             raise ApiError(429, str(e), None, {"Retry-After": "30"}) from None
         return {"id": info.id, "url": f"/runs/{info.id}", "status": info.status}
@@ -284,10 +352,13 @@ def _runs_router(settings: Settings) -> APIRouter:
                         headers={"Content-Disposition": f'attachment; filename="front-{info.id}.csv"'})
 
     @runs.get("/{run_id}/history")
-    def get_history(run_id: str, store_: StoreDep):
-        """Per generation: evaluations, hypervolume, non-dominated count, best of each objective."""
+    def get_history(run_id: str, store_: StoreDep, offset: Annotated[int, Query(ge=0, le=10**9)] = 0,
+                    limit: Annotated[int, Query(ge=1, le=10_000)] = 10_000):
+        """Per generation (paged, oldest first): evaluations, hypervolume, non-dominated count,
+        best of each objective; `total` records in all."""
         _found(store_, run_id)
-        return {"run": run_id, "history": json_safe(store_.history(run_id))}
+        records, total = store_.history_page(run_id, offset, limit)
+        return {"run": run_id, "history": json_safe(records), "total": total, "offset": offset, "limit": limit}
 
     @runs.get("/{run_id}/pareto.png", response_class=Response,
               responses={200: {"content": {"image/png": {}}}})
@@ -302,11 +373,25 @@ def _runs_router(settings: Settings) -> APIRouter:
 
     @runs.get("/{run_id}/events", response_class=StreamingResponse,
               responses={200: {"content": {"text/event-stream": {}}}})
-    async def run_events(run_id: str, store_: StoreDep, max_seconds: Annotated[float, Query(gt=0, le=3600)] = 3600):
-        """Server-Sent Events: a `progress` event whenever the run changes, `end` when it is done."""
+    async def run_events(run_id: str, request: Request, store_: StoreDep,
+                         max_seconds: Annotated[float, Query(gt=0, le=3600)] = 3600):
+        """Server-Sent Events: a `progress` event whenever the run changes, `end` when it is done
+        (at most SMG_MAX_STREAMS open at once: 429 beyond)."""
         _found(store_, run_id)
+        state = request.app.state
+        if state.streams >= settings.max_streams:
+            raise ApiError(429, f"too many open event streams ({settings.max_streams}); poll GET /runs/{{id}} "
+                                "instead or try again later", None, {"Retry-After": "10"})
 
-        async def stream():
+        async def stream():  # counted while it runs (an unstarted stream holds nothing)
+            state.streams += 1
+            try:
+                async for chunk in _events():
+                    yield chunk
+            finally:
+                state.streams -= 1
+
+        async def _events():
             last = None
             loop = asyncio.get_running_loop()
             t_end = loop.time() + max_seconds
@@ -409,13 +494,16 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
     settings = settings or Settings.from_env()
     store = store or open_store(settings.db_url)
     app = FastAPI(
-        title="smg-design", version="0.1.0", max_body_size=settings.max_request_bytes,
+        title="smg-design", version="0.1.0",
+        docs_url="/docs" if settings.docs else None, redoc_url="/redoc" if settings.docs else None,
         description="Structural design optimisation of the McGill SMG: queue NSGA-II runs, watch them, "
                     "download Pareto fronts, evaluate single designs.",
     )
     app.router.route_class = SafeJSONRoute
     app.state.store = store
     app.state.settings = settings
+    app.state.streams = 0
+    app.add_middleware(_Gate, settings=settings)  # the body limit counts streamed bytes too
     _install_error_handlers(app)
     app.include_router(_runs_router(settings))
 

@@ -525,9 +525,12 @@ def cmd_worker(args) -> int:
     if attempts < 1:
         raise CliError(f"--max-attempts: need at least 1, got {attempts}")
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
-    worker_loop(settings.db_url, args.lease_seconds, exit_when_idle=args.exit_when_idle, nice=args.nice,
-                max_attempts=attempts, memory_mb=memory,
-                dask_scheduler=args.dask_scheduler or settings.dask_scheduler)
+    try:
+        worker_loop(settings.db_url, args.lease_seconds, exit_when_idle=args.exit_when_idle, nice=args.nice,
+                    max_attempts=attempts, memory_mb=memory,
+                    dask_scheduler=args.dask_scheduler or settings.dask_scheduler)
+    except ValueError as e:  # a database URL that cannot be one
+        raise CliError(str(e)) from None
     return 0
 
 

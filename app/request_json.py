@@ -61,6 +61,10 @@ def parse_json(raw: bytes | str, max_depth: int = MAX_DEPTH) -> Any:
     except RecursionError:
         doc = None
         deep = True
+    except JSONBodyError:
+        raise
+    except ValueError as e:  # e.g. an integer literal past Python's digit limit
+        raise JSONBodyError(f"the body is not acceptable JSON: {str(e).splitlines()[0][:120]}") from None
     else:
         deep = _depth_exceeds(doc, max_depth)
     if deep:

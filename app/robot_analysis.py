@@ -96,8 +96,8 @@ def write_robot_analysis(design, out: Path, samples: int = 101) -> dict:
         return written[name]
 
     _write_csv(stage("cycle.csv"), cols, rows)
-    stage("analysis.json").write_text(json.dumps(json_safe({"summary": summary, "cycle": dict(zip(cols, rows.T.tolist()))}),
-                                                 indent=1), encoding="utf-8")
+    doc = {"summary": summary, "cycle": dict(zip(cols, rows.T.tolist()))}
+    stage("analysis.json").write_text(json.dumps(json_safe(doc), indent=1), encoding="utf-8")
     for name, fig in (("stiffness.png", plots._stiffness(a)), ("frequencies.png", plots._frequencies(a)),
                       ("cycle.png", plots._cycle(a))):
         fig.savefig(stage(name), dpi=110, format="png")

@@ -63,7 +63,7 @@ def serve(db_url: str | None, workers: int, host: str, port: int, lease_seconds:
         err = e.errors()[0]
         print(f"error: SMG_{'_'.join(map(str, err['loc'])).upper()}: {err['msg']}", file=sys.stderr, flush=True)
         return 2
-    except StorageUnavailable as e:
+    except (StorageUnavailable, ValueError) as e:
         print(f"error: {e}", file=sys.stderr, flush=True)
         return 2
     ctx = mp.get_context("spawn")
@@ -101,7 +101,8 @@ def serve(db_url: str | None, workers: int, host: str, port: int, lease_seconds:
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, _exit)
     try:
-        uvicorn.run(create_app(settings, store), host=host, port=port, log_level="info")
+        uvicorn.run(create_app(settings, store), host=host, port=port, log_level="info",
+                    limit_concurrency=settings.max_connections, timeout_keep_alive=5)
     finally:
         stop.set()
         sup.join(timeout=5)

@@ -33,6 +33,19 @@ class Settings(BaseSettings):
                                                          "evaluations; unset: in the worker process")
     allowed_origins: str = Field("", description="comma-separated extra origins (scheme://host:port) allowed to "
                                                  "call mutating endpoints besides the server's own")
+    allowed_hosts: str = Field("", description="comma-separated host names this server answers to besides "
+                                               "127.0.0.1, localhost and ::1 (the Host header; DNS rebinding); "
+                                               "'*' for any")
+    max_runs: int = Field(10_000, ge=1, description="runs stored in all (429 beyond: delete some)")
+    max_run_seconds: float = Field(4 * 3600.0, gt=0, description="a run's estimated time on one core (422 beyond)")
+    max_generation_seconds: float = Field(60.0, gt=0, description="one generation's estimated time (422 beyond): "
+                                                                  "what a cancel or a shutdown may wait")
+    max_checkpoint_gb: float = Field(20.0, gt=0, description="what a run's checkpoints may write in all (each "
+                                                              "holds the history so far: 422 beyond)")
+    max_streams: int = Field(100, ge=1, description="concurrent event streams (/runs/{id}/events; 429 beyond)")
+    max_connections: int = Field(200, ge=1, description="concurrent connections uvicorn accepts (503 beyond)")
+    docs: bool = Field(False, description="serve the interactive /docs and /redoc pages (they load scripts from a "
+                                          "CDN); /openapi.json is always served")
 
     @field_validator("worker_memory_mb", mode="before")
     @classmethod
@@ -47,6 +60,12 @@ class Settings(BaseSettings):
     @property
     def origins(self) -> set[str]:
         return {o.strip().rstrip("/") for o in self.allowed_origins.split(",") if o.strip()}
+
+    @property
+    def hosts(self) -> set[str]:
+        """Host names (no port) the server answers to."""
+        return {"127.0.0.1", "localhost", "::1"} | {h.strip().lower() for h in self.allowed_hosts.split(",")
+                                                      if h.strip()}
 
     @classmethod
     def from_env(cls, db_url: str | None = None) -> Settings:

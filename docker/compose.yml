@@ -20,6 +20,7 @@ services:
     ports: ["8000:8000"]
     environment:
       SMG_API_TOKEN: ${SMG_API_TOKEN:-}
+      SMG_ALLOWED_HOSTS: ${SMG_ALLOWED_HOSTS:-}
     depends_on: {db: {condition: service_healthy}}
   worker:
     build: {context: .., dockerfile: docker/Dockerfile}

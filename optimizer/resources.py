@@ -13,7 +13,18 @@ the estimate bounds the measurement without exceeding it fourfold):
   design about 40–80 kB (decoding, the reference pose, the workspace), taken as 100 kB,
   plus per design and cycle sample about 12 kB for cycle stiffness objectives (taken
   16 kB), 25 kB for cycle frequency objectives (taken 32 kB) and 0.3 kB when only the
-  cycle's reachability is needed (taken 1 kB).
+  cycle's reachability is needed (taken 1 kB);
+* the history and the checkpoints: about 2 kB per generation in memory, and a checkpoint of
+  about 400 B per generation (its history) and 1 kB per individual, encoded with copies
+  (taken 4 ×).
+
+Time, measured on these 2-core machines under load (so on the safe side): per design and
+generation about 0.3 ms (the thesis space: decoding, the reference pose, the workspace),
+1.5–3.5 ms with constructions (more for more members and plies), plus per cycle sample
+50 µs for cycle stiffness objectives, 120 µs for cycle frequencies and 2 µs for the
+reachability alone; NSGA-II's own work about 3·10⁻⁸ s × population² per generation.  The
+bytes the checkpoints write over a run grow with the square of the generations (each holds
+the history so far).
 """
 
 from __future__ import annotations
@@ -28,18 +39,28 @@ MB = 1024 * 1024
 _PYMOO_FIXED, _PYMOO_PER_POP2 = 16 * MB, 24
 _PER_DESIGN = 100_000
 _PER_SAMPLE = {"kappa_cycle": 16_000, "frequency_cycle": 32_000, "reachability": 1_000}
+_HISTORY_PER_GENERATION, _CHECKPOINT_PER_GENERATION, _CHECKPOINT_PER_INDIVIDUAL = 2_000, 400, 1_000
+_SECONDS_PER_DESIGN = 3e-4
+_SECONDS_PER_SAMPLE = {"kappa_cycle": 5e-5, "frequency_cycle": 1.2e-4, "reachability": 2e-6}
+_NSGA_SECONDS_PER_POP2, _GENERATION_FIXED_SECONDS = 3e-8, 5e-3
 
 
 @dataclass(frozen=True)
 class ResourceEstimate:
-    """evaluations: population × generations (the designs the run evaluates); memory_bytes: the peak working memory
-    above the interpreter's own; parts: bytes per cause; field: the spec field that
-    dominates the memory (what to lower)."""
+    """evaluations: population × generations (the designs the run evaluates); memory_bytes:
+    the peak working memory above the interpreter's own; parts: bytes per cause; field: the
+    spec field that dominates the memory (what to lower); generation_seconds, seconds: one
+    generation's and the whole run's time on one core, time_field what dominates it;
+    checkpoint_bytes_written: what the run's checkpoints write in all."""
 
     evaluations: int
     memory_bytes: int
     parts: dict
     field: str
+    generation_seconds: float = 0.0
+    seconds: float = 0.0
+    time_field: str = "algorithm.population"
+    checkpoint_bytes_written: float = 0.0
 
     def describe(self) -> str:
         parts = ", ".join(f"{k} {v / MB:,.0f} MB" for k, v in self.parts.items())
@@ -50,20 +71,46 @@ def estimate_resources(spec: RunSpec) -> ResourceEstimate:
     """Evaluations and peak memory of running `spec` (see the module doc for the model)."""
     a, ev = spec.algorithm, spec.evaluation
     pop = a.population
-    per_sample = 0
+    per_sample = seconds_per_sample = 0.0
+    kinds = []
     if any(o.mode != "pose" and o.name.startswith("kappa") for o in spec.objectives):
-        per_sample += _PER_SAMPLE["kappa_cycle"]
+        kinds.append("kappa_cycle")
     elif spec.constraints.cycle_reachable:
-        per_sample += _PER_SAMPLE["reachability"]
+        kinds.append("reachability")
     if any(o.mode != "pose" and o.name == "frequency" for o in spec.objectives):
-        per_sample += _PER_SAMPLE["frequency_cycle"]
+        kinds.append("frequency_cycle")
+    for k in kinds:
+        per_sample += _PER_SAMPLE[k]
+        seconds_per_sample += _SECONDS_PER_SAMPLE[k]
     chunk = min(ev.chunk, pop)
+    gens = a.generations
     nsga = _PYMOO_FIXED + _PYMOO_PER_POP2 * pop * pop
     evaluation = chunk * (_PER_DESIGN + ev.samples * per_sample)
-    parts = {"NSGA-II (population)": nsga, "evaluation chunk": evaluation}
-    if nsga >= evaluation:
+    checkpoint = gens * _CHECKPOINT_PER_GENERATION + pop * _CHECKPOINT_PER_INDIVIDUAL
+    history = gens * _HISTORY_PER_GENERATION + 4 * checkpoint
+    parts = {"NSGA-II (population)": nsga, "evaluation chunk": evaluation, "history and checkpoint": history}
+    biggest = max(parts, key=parts.get)
+    if biggest == "NSGA-II (population)":
         field = "algorithm.population"
+    elif biggest == "history and checkpoint":
+        field = "algorithm.generations"
     else:
         field = "evaluation.samples" if ev.samples * per_sample > _PER_DESIGN else "evaluation.chunk"
-    return ResourceEstimate(evaluations=pop * a.generations, memory_bytes=int(nsga + evaluation),
-                            parts=parts, field=field)
+    per_design = _SECONDS_PER_DESIGN
+    if spec.design_space.kind == "thesis+constructions":
+        c = spec.design_space
+        size = max(c.proximal.members[1] / 16 + c.proximal.plies[1] / 64, c.distal.members[1] / 16
+                   + c.distal.plies[1] / 64)
+        per_design = 1.5e-3 + 2e-3 * size
+    design_part = pop * per_design
+    sample_part = pop * ev.samples * seconds_per_sample
+    generation = design_part + sample_part + _NSGA_SECONDS_PER_POP2 * pop * pop + _GENERATION_FIXED_SECONDS
+    time_field = "evaluation.samples" if sample_part > design_part else "algorithm.population"
+    every = max(spec.checkpoint_every, 1)
+    written = sum(_CHECKPOINT_PER_GENERATION * g + pop * _CHECKPOINT_PER_INDIVIDUAL
+                  for g in range(every, gens + every, every)) if gens // every < 200_000 else \
+        _CHECKPOINT_PER_GENERATION * gens * gens / (2 * every)
+    return ResourceEstimate(evaluations=pop * gens, memory_bytes=int(nsga + evaluation + history),
+                            parts=parts, field=field, generation_seconds=generation,
+                            seconds=generation * (gens + 1), time_field=time_field,
+                            checkpoint_bytes_written=float(written))

@@ -28,7 +28,7 @@ OBJECTIVES = {
     "workspace": ("m³", +1),
 }
 
-_STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
+_STRICT = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 Bounds = Annotated[list[Annotated[float, Field(allow_inf_nan=False)]], Field(min_length=2, max_length=2)]
 IntBounds = Annotated[list[int], Field(min_length=2, max_length=2)]
 

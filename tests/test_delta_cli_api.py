@@ -71,7 +71,7 @@ def test_a_delta_pose_with_a_rotation_is_refused(capsys):
 
 def test_post_evaluate_accepts_a_delta(tmp_path):
     url = f"sqlite:///{tmp_path / 'runs.sqlite'}"
-    client = TestClient(create_app(Settings(db_url=url), open_store(url)))
+    client = TestClient(base_url="http://127.0.0.1", app=create_app(Settings(db_url=url), open_store(url)))
     design = json.loads(REFERENCE.read_text())
     r = client.post("/evaluate", json={"design": design, "poses": [[0.1, 0, 0.8], [0, 0, 1.6]]})
     assert r.status_code == 200, r.text

@@ -32,8 +32,8 @@ def test_membership_follows_the_limits_by_the_reference_kinematics():
 def test_the_study_cylinder_is_inside_the_reference_workspace():
     """A vertical cylinder of radius 0.4 m from z = 0.6 to 0.9 m about Z, which the reference
     Delta covers with its upper arms within −40°…90° (the Delta study's required workspace)."""
-    r, a, z = np.meshgrid(0.4 * np.sqrt(np.linspace(0, 1, 13)), np.linspace(0, 2 * np.pi, 37), np.linspace(0.6, 0.9, 13),
-                          indexing="ij")
+    r, a, z = np.meshgrid(0.4 * np.sqrt(np.linspace(0, 1, 13)), np.linspace(0, 2 * np.pi, 37),
+                          np.linspace(0.6, 0.9, 13), indexing="ij")
     pts = np.stack([r * np.cos(a), r * np.sin(a), z], -1).reshape(1, -1, 3)
     assert delta_reachable(delta_preset(), pts, DeltaLimits(-40.0, 90.0, 90.0)).all()
     assert not delta_reachable(delta_preset(), pts, DeltaLimits(-10.0, 90.0, 90.0)).all()  # the limits bind

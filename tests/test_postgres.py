@@ -24,7 +24,7 @@ def _reset(url):
 
 def test_api_and_worker_on_postgres(postgres_url):
     store = _reset(postgres_url)
-    client = TestClient(create_app(Settings(db_url=postgres_url), store))
+    client = TestClient(base_url="http://127.0.0.1", app=create_app(Settings(db_url=postgres_url), store))
     run_id = client.post("/runs", json=TINY).json()["id"]
     assert work_once(store, worker_id(), 10.0) == "succeeded"
     assert client.get(f"/runs/{run_id}").json()["status"] == "succeeded"

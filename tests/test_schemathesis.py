@@ -12,7 +12,7 @@ from app.storage import open_store
 
 def test_no_server_errors_on_generated_requests(tmp_path):
     url = f"sqlite:///{tmp_path / 'runs.sqlite'}"
-    app = create_app(Settings(db_url=url, max_queued=10_000), open_store(url))
+    app = create_app(Settings(db_url=url, max_queued=10_000, allowed_hosts="testserver"), open_store(url))
     schema = schemathesis.openapi.from_asgi("/openapi.json", app)
     operations = [r.ok() for r in schema.get_all_operations()]
     assert len(operations) >= 12

@@ -18,7 +18,7 @@ def service(tmp_path):
     url = f"sqlite:///{tmp_path / 'runs.sqlite'}"
     store = open_store(url)
     app = create_app(Settings(db_url=url, max_evaluations=50_000, max_queued=3, max_request_bytes=20_000), store)
-    return TestClient(app), store
+    return TestClient(base_url="http://127.0.0.1", app=app), store
 
 
 def test_submit_execute_and_download(service):
@@ -92,7 +92,7 @@ def test_errors_and_limits(service):
 
 def test_token_required_on_mutating_endpoints(tmp_path):
     url = f"sqlite:///{tmp_path / 'runs.sqlite'}"
-    client = TestClient(create_app(Settings(db_url=url, token="s3cret")))
+    client = TestClient(base_url="http://127.0.0.1", app=create_app(Settings(db_url=url, token="s3cret")))
     r = client.post("/runs", json=TINY)
     assert r.status_code == 401 and r.json()["error"]["field"] == "authorization"
     ok = client.post("/runs", json=TINY, headers={"Authorization": "Bearer s3cret"})

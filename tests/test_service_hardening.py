@@ -23,7 +23,7 @@ from optimizer import OptimizationRun, resolve_spec
 def service(tmp_path):
     url = f"sqlite:///{tmp_path / 'runs.sqlite'}"
     store = open_store(url)
-    return TestClient(create_app(Settings(db_url=url, max_queued=50), store)), store
+    return TestClient(base_url="http://127.0.0.1", app=create_app(Settings(db_url=url, max_queued=50), store)), store
 
 
 def _error(r, status: int) -> dict:
@@ -128,13 +128,13 @@ def test_cross_site_requests_are_refused(service):
     _error(client.delete(f"/runs/{run_id}", headers={"origin": "null"}), 403)
     _error(client.delete(f"/runs/{run_id}", headers={"sec-fetch-site": "cross-site"}), 403)
     assert store.count("queued") == 1
-    same = {"content-type": "application/json", "origin": "http://testserver"}
+    same = {"content-type": "application/json", "origin": "http://127.0.0.1"}
     assert client.post("/runs", content=body, headers=same).status_code == 201
 
 
 def test_the_token_is_compared_in_constant_time_and_only_as_a_bearer(tmp_path, monkeypatch):
     url = f"sqlite:///{tmp_path / 'runs.sqlite'}"
-    client = TestClient(create_app(Settings(db_url=url, token="s3cret")))
+    client = TestClient(base_url="http://127.0.0.1", app=create_app(Settings(db_url=url, token="s3cret")))
     calls = []
     real = hmac.compare_digest
     monkeypatch.setattr(hmac, "compare_digest", lambda a, b: calls.append((a, b)) or real(a, b))
@@ -234,7 +234,7 @@ def test_a_read_only_database_answers_503_in_json_and_health_says_so(tmp_path):
     rw = open_store(f"sqlite:///{path}")
     rw.create_run(resolve_spec(TINY).model_dump(mode="json"), "kept", 3)
     url = f"sqlite:///file:{path}?mode=ro&uri=true"
-    client = TestClient(create_app(Settings(db_url=url), open_store(url)))
+    client = TestClient(base_url="http://127.0.0.1", app=create_app(Settings(db_url=url), open_store(url)))
     e = _error(client.post("/runs", json=TINY), 503)
     assert "readonly" in e["message"] and "INSERT" not in e["message"]
     _error(client.get("/health"), 503)
@@ -244,7 +244,7 @@ def test_a_read_only_database_answers_503_in_json_and_health_says_so(tmp_path):
 def test_a_deleted_database_file_is_noticed(tmp_path):
     path = tmp_path / "runs.sqlite"
     url = f"sqlite:///{path}"
-    client = TestClient(create_app(Settings(db_url=url), open_store(url)))
+    client = TestClient(base_url="http://127.0.0.1", app=create_app(Settings(db_url=url), open_store(url)))
     assert client.get("/health").status_code == 200
     for f in tmp_path.glob("runs.sqlite*"):
         os.remove(f)
@@ -350,3 +350,128 @@ def test_a_released_run_keeps_its_attempts(service):
         claim = store.claim("w", 10.0, max_attempts=2)
         assert claim.run.id == run_id and store.release(run_id, "w")
     assert store.get_run(run_id).attempts == 0 and store.get_run(run_id).status == "queued"
+
+
+# -- what a hostile review found next ------------------------------------------------------
+def test_dns_rebinding_and_foreign_schemes_or_referers_are_refused(tmp_path):
+    url = f"sqlite:///{tmp_path / 'runs.sqlite'}"
+    store = open_store(url)
+    client = TestClient(base_url="http://127.0.0.1", app=create_app(Settings(db_url=url), store))
+    rebound = {"host": "attacker.example:8000", "origin": "http://attacker.example:8000"}
+    e = _error(client.post("/runs", json=TINY, headers=rebound), 400)
+    assert e["field"] == "host" and "SMG_ALLOWED_HOSTS" in e["message"]
+    _error(client.get("/runs", headers={"host": "attacker.example"}), 400)
+    assert client.get("/runs", headers={"host": "localhost:8000"}).status_code == 200
+    _error(client.post("/runs", json=TINY, headers={"origin": "https://127.0.0.1"}), 403)  # scheme differs
+    _error(client.post("/runs", json=TINY, headers={"referer": "http://evil.example/page"}), 403)
+    assert client.post("/runs", json=TINY, headers={"referer": "http://127.0.0.1/"}).status_code == 201
+    named = TestClient(base_url="http://robots.example.com", app=create_app(
+        Settings(db_url=url, allowed_hosts="robots.example.com"), store))
+    assert named.get("/health").status_code == 200
+    assert store.count("queued") == 1
+
+
+def test_a_storage_outage_longer_than_the_lease_costs_no_attempt(tmp_path):
+    """The reaper returns the run of a worker that could not write; that worker, alive, takes it
+    back at its next write: the attempt count stays, the run goes on."""
+    import time
+
+    store = open_store(f"sqlite:///{tmp_path / 'runs.sqlite'}")
+    run = store.create_run(resolve_spec(TINY).model_dump(mode="json"), "r", 3)
+    claim = store.claim("alive", 0.05, max_attempts=1)
+    time.sleep(0.1)  # the outage: no heartbeat reached the store
+    assert store.reap(max_attempts=2) == 1 and store.get_run(run.id).status == "queued"
+    rec = {"generation": 1, "evaluations": 8, "hypervolume": 0.0}
+    assert store.record_generation(claim.run.id, "alive", 10.0, rec, []) == RECORDED
+    info = store.get_run(run.id)
+    assert info.status == "running" and info.worker == "alive" and info.attempts == 1
+    # a real death still counts: the lease runs out and nobody takes the run back
+    time.sleep(0.0)
+    store2 = open_store(f"sqlite:///{tmp_path / 'other.sqlite'}")
+    dead = store2.create_run(resolve_spec(TINY).model_dump(mode="json"), "d", 3)
+    for _ in range(2):
+        store2.claim("gone", 0.05, max_attempts=2)
+        time.sleep(0.1)
+        store2.reap(max_attempts=2)
+    assert store2.get_run(dead.id).status == "failed"
+
+
+@pytest.mark.parametrize("patch, field", [
+    ({"preset": "thesis", "algorithm": {"population": 4000, "generations": 500},
+      "evaluation": {"chunk": 2, "samples": 10000},
+      "objectives": [{"name": "frequency", "mode": "cycle_min"}, {"name": "kappa_t", "mode": "cycle_min"}]},
+     "evaluation.samples"),
+    ({"preset": "thesis", "algorithm": {"population": 4, "generations": 500_000}}, "checkpoint_every"),
+    ({"preset": "thesis", "algorithm": {"population": 1000, "generations": 2000}, "evaluation": {"samples": 64},
+      "objectives": [{"name": "frequency", "mode": "cycle_min"}, {"name": "kappa_t", "mode": "cycle_min"}]},
+     "algorithm.generations"),
+])
+def test_runs_too_long_are_refused_at_submission(service, patch, field):
+    client, store = service
+    e = _error(client.post("/runs", json=patch), 422)
+    assert e["field"] == field, e
+    assert store.count("queued") == 0
+
+
+def test_integer_literals_past_pythons_limit_and_declared_oversize_bodies_answer_in_json(service):
+    client, _ = service
+    huge = b'{"preset": "thesis", "algorithm": {"seed": ' + b"9" * 5000 + b"}}"
+    headers = {"content-type": "application/json"}
+    assert "acceptable JSON" in _error(client.post("/runs", content=huge, headers=headers), 422)["message"]
+    assert "acceptable JSON" in _error(client.post("/evaluate", content=huge, headers=headers), 422)["message"]
+    big = b" " * 1_100_000
+    r = client.post("/runs", content=big, headers=headers)
+    assert r.status_code == 413 and r.headers["content-type"].startswith("application/json")
+    assert r.json()["error"]["message"] == "request body too large"
+
+
+def test_history_is_paged_the_store_is_bounded_and_types_are_strict(tmp_path):
+    url = f"sqlite:///{tmp_path / 'runs.sqlite'}"
+    store = open_store(url)
+    client = TestClient(base_url="http://127.0.0.1", app=create_app(Settings(db_url=url, max_runs=2), store))
+    run_id = client.post("/runs", json=dict(TINY, algorithm={"population": 8, "generations": 5, "seed": 1})).json()["id"]
+    assert work_once(store, "w", 10.0) == "succeeded"
+    page = client.get(f"/runs/{run_id}/history?offset=1&limit=2").json()
+    assert page["total"] == 5 and [h["generation"] for h in page["history"]] == [2, 3]
+    assert client.post("/runs", json=TINY).status_code == 201
+    e = _error(client.post("/runs", json=TINY), 429)
+    assert "delete" in e["message"]
+    assert _error(client.post("/runs", json={"preset": "thesis", "algorithm": {"population": "40"}}), 422)["field"] \
+        == "algorithm.population"
+
+
+def test_docs_are_off_unless_asked_and_every_answer_carries_the_safety_headers(tmp_path):
+    url = f"sqlite:///{tmp_path / 'runs.sqlite'}"
+    client = TestClient(base_url="http://127.0.0.1", app=create_app(Settings(db_url=url), open_store(url)))
+    _error(client.get("/docs"), 404)
+    r = client.get("/openapi.json")
+    assert r.status_code == 200 and r.headers["x-frame-options"] == "DENY"
+    assert client.get("/runs").headers["x-content-type-options"] == "nosniff"
+    with_docs = TestClient(base_url="http://127.0.0.1", app=create_app(Settings(db_url=url, docs=True),
+                                                                        open_store(url)))
+    assert with_docs.get("/docs").status_code == 200
+
+
+def test_event_streams_are_capped(tmp_path):
+    url = f"sqlite:///{tmp_path / 'runs.sqlite'}"
+    store = open_store(url)
+    app = create_app(Settings(db_url=url, max_streams=1), store)
+    client = TestClient(base_url="http://127.0.0.1", app=app)
+    run_id = client.post("/runs", json=TINY).json()["id"]
+    app.state.streams = 1  # one stream open
+    e = _error(client.get(f"/runs/{run_id}/events?max_seconds=1"), 429)
+    assert "event streams" in e["message"]
+    app.state.streams = 0
+    with client.stream("GET", f"/runs/{run_id}/events?max_seconds=0.6") as s:
+        assert "event: progress" in "".join(s.iter_text())
+    assert app.state.streams == 0  # a finished stream frees its place
+
+
+def test_a_worker_given_a_url_that_is_no_database_stops_with_one_line(tmp_path):
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, "-m", "app.cli", "worker", "--db", "nonsense://x", "--exit-when-idle"],
+                       capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert p.returncode == 2 and p.stderr.strip().startswith("error: the database URL")
+    assert "Traceback" not in p.stderr

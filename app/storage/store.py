@@ -34,7 +34,7 @@ from pathlib import Path
 from types import SimpleNamespace
 
 from sqlalchemy import and_, create_engine, delete, event, func, make_url, or_, select, text, update
-from sqlalchemy.exc import DBAPIError, SQLAlchemyError
+from sqlalchemy.exc import ArgumentError, DBAPIError, NoSuchModuleError, SQLAlchemyError
 from sqlalchemy.orm import Session, sessionmaker
 
 from .models import Checkpoint, FrontMember, GenerationRecord, Run, ServiceProbe
@@ -143,8 +143,10 @@ class RunStore(abc.ABC):
     """What the API and the workers need of a store."""
 
     @abc.abstractmethod
-    def create_run(self, spec: dict, name: str, generations: int, max_queued: int | None = None) -> RunInfo:
-        """Queue a run; QueueFull when `max_queued` runs are already queued (checked atomically)."""
+    def create_run(self, spec: dict, name: str, generations: int, max_queued: int | None = None,
+                   max_runs: int | None = None) -> RunInfo:
+        """Queue a run; QueueFull when `max_queued` runs are already queued or `max_runs` are
+        stored (checked atomically)."""
 
     @abc.abstractmethod
     def get_run(self, run_id: str) -> RunInfo | None: ...
@@ -190,6 +192,10 @@ class RunStore(abc.ABC):
     def history(self, run_id: str) -> list[dict]: ...
 
     @abc.abstractmethod
+    def history_page(self, run_id: str, offset: int = 0, limit: int = 10_000) -> tuple[list[dict], int]:
+        """A page of the history (oldest first) and the number of records in all."""
+
+    @abc.abstractmethod
     def front(self, run_id: str) -> list[dict]: ...
 
     @abc.abstractmethod
@@ -226,6 +232,8 @@ class SQLStore(RunStore):
                 self.engine = create_engine(url, pool_pre_ping=True)
                 self.writer = self.engine
             upgrade(self.writer)
+        except (ArgumentError, NoSuchModuleError) as e:
+            raise ValueError(f"the database URL {url[:100]!r} is not one SQLAlchemy can open: {_reason(e)}") from None
         except (DBAPIError, SQLAlchemyError) as e:
             raise StorageUnavailable(f"cannot open the run store: {_reason(e)}") from e
         self._identity = self._file_identity()
@@ -276,17 +284,21 @@ class SQLStore(RunStore):
 
     # -- runs ----------------------------------------------------------------------------
     @_translated
-    def create_run(self, spec: dict, name: str, generations: int, max_queued: int | None = None) -> RunInfo:
+    def create_run(self, spec: dict, name: str, generations: int, max_queued: int | None = None,
+                   max_runs: int | None = None) -> RunInfo:
         t = now_utc()
         run = Run(id=str(uuid.uuid4()), name=name[:200], status="queued", spec=spec, created_at=t, updated_at=t,
                   generation=0, generations=generations, evaluations=0, attempts=0, cancel_requested=0)
         with self._tx() as s:
-            if max_queued is not None:
+            if max_queued is not None or max_runs is not None:
                 if not self.sqlite:  # SQLite's BEGIN IMMEDIATE already serialises the writers
                     s.execute(text("SELECT pg_advisory_xact_lock(724701)"))
+            if max_queued is not None:
                 queued = s.scalar(select(func.count()).select_from(Run).where(Run.status == "queued"))
                 if queued >= max_queued:
                     raise QueueFull(f"the queue is full ({max_queued} queued runs); try again later")
+            if max_runs is not None and s.scalar(select(func.count()).select_from(Run)) >= max_runs:
+                raise QueueFull(f"the store holds its limit of {max_runs} runs; delete finished runs first")
             s.add(run)
         return _info(run)
 
@@ -305,14 +317,16 @@ class SQLStore(RunStore):
 
     @_translated
     def list_runs(self, status=None, offset=0, limit=50):
-        with self._read() as s:
-            q = select(Run)
-            c = select(func.count()).select_from(Run)
-            if status is not None:
-                q = q.where(Run.status == status)
-                c = c.where(Run.status == status)
-            rows = s.scalars(q.order_by(Run.created_at.desc(), Run.id).offset(offset).limit(limit)).all()
-            return [_info(r) for r in rows], int(s.scalar(c))
+        # the listed columns only: never the specs, which may be large
+        q = select(*[getattr(Run, k) for k in _INFO_COLUMNS])
+        c = select(func.count()).select_from(Run)
+        if status is not None:
+            q = q.where(Run.status == status)
+            c = c.where(Run.status == status)
+        with self.engine.connect() as conn:
+            rows = conn.execute(q.order_by(Run.created_at.desc(), Run.id).offset(offset).limit(limit)).all()
+            total = int(conn.execute(c).scalar())
+        return [_info(SimpleNamespace(**dict(zip(_INFO_COLUMNS, r)))) for r in rows], total
 
     @_translated
     def count(self, status: str) -> int:
@@ -383,10 +397,15 @@ class SQLStore(RunStore):
             return Claim(_info(r), dict(r.spec), bytes(ck.data) if ck is not None else None)
 
     def _owned(self, s: Session, run_id: str, worker: str) -> Run | None:
+        """The run if `worker` holds it; a run the reaper returned to the queue while its live
+        worker could not write (a storage outage longer than the lease) is taken back."""
         r = self._get(s, run_id)
-        if r is None or r.status != "running" or r.worker != worker:
+        if r is None or r.worker != worker:
             return None
-        return r
+        if r.status == "queued":  # reaped, not claimed by anyone since: this worker is alive
+            r.status = "running"
+            return r
+        return r if r.status == "running" else None
 
     @_translated
     def heartbeat(self, run_id: str, worker: str, lease_seconds: float) -> bool:
@@ -457,7 +476,9 @@ class SQLStore(RunStore):
             for r in s.scalars(select(Run).where(expired, Run.attempts >= max_attempts)).all():
                 self._give_up(r, t)
             s.flush()
-            res = s.execute(update(Run).where(expired).values(status="queued", worker=None, updated_at=t))
+            # the worker is kept: if it is alive after all (its store was unreachable), it takes the
+            # run back at its next write without using up an attempt; otherwise the next claim does
+            res = s.execute(update(Run).where(expired).values(status="queued", updated_at=t))
             return int(res.rowcount or 0)
 
     @_translated
@@ -476,6 +497,15 @@ class SQLStore(RunStore):
             rows = s.scalars(select(GenerationRecord).where(GenerationRecord.run_id == run_id)
                              .order_by(GenerationRecord.generation)).all()
             return [dict(r.record) for r in rows]
+
+    @_translated
+    def history_page(self, run_id: str, offset: int = 0, limit: int = 10_000) -> tuple[list[dict], int]:
+        with self._read() as s:
+            q = select(GenerationRecord.record).where(GenerationRecord.run_id == run_id)
+            total = int(s.scalar(select(func.count()).select_from(GenerationRecord)
+                                 .where(GenerationRecord.run_id == run_id)))
+            rows = s.execute(q.order_by(GenerationRecord.generation).offset(offset).limit(limit)).scalars().all()
+            return [dict(r) for r in rows], total
 
     @_translated
     def front(self, run_id: str) -> list[dict]:

@@ -62,7 +62,7 @@ import numpy as np
 
 from ..inertia import frame_inertia
 from .analysis import POSE_SIZE, as_compiled
-from .description import PairJoint
+from .description import PairJoint, PiJoint
 from .kinematics import inverse_kinematics, limb_chain
 from .posture import body_motions
 
@@ -113,12 +113,15 @@ class RobotDynamicsResult:
 
 
 def actuated_joints(robot) -> list[tuple[str, int, int]]:
-    """The actuated freedoms (pair joints with an `actuation`, held or with a stiffness), in
-    the description's joint order: (name, limb, limb variable)."""
+    """The actuated freedoms, in the description's joint order: (name, limb, limb variable).
+    Pair joints with an `actuation` (held or with a stiffness), and Π-joints whose hinges on
+    one body an actuator holds (`locked_hinges` parent or child: the SMG's proximal joints,
+    driven through their hinges)."""
     r = as_compiled(robot)
     out = []
     for ji, j in enumerate(r.spec.joints):
-        if isinstance(j, PairJoint) and j.actuation is not None:
+        driven_pi = isinstance(j, PiJoint) and j.locked_hinges in ("parent", "child")
+        if (isinstance(j, PairJoint) and j.actuation is not None) or driven_pi:
             ja = r.joints[ji]
             many = len(ja.variables) > 1
             out += [(f"{j.name}.{k + 1}" if many else j.name, ja.limb, v) for k, v in enumerate(ja.variables)]
@@ -286,7 +289,8 @@ def robot_inverse_dynamics(robot, poses, dposes, ddposes, gravity: bool = True) 
         tau = np.linalg.solve(np.where(regular[..., None, None], at, np.eye(k)), gen_force[..., None])[..., 0]
         warning = None
         bad = ~regular & (reason == "")
-        reason[bad] = "actuation singularity: the actuators' rates do not determine the platform's (τ unbounded)"
+        reason[bad] = ("actuation singularity: the actuators' rates and the platform's are not one-to-one "
+                       "(A = ∂ρ/∂x singular or unbounded)")
     else:
         tau = np.einsum("...ak,...k->...a", np.linalg.pinv(at), gen_force)
         kind = "over-actuated (redundant actuation): the minimum-norm τ of many" if n_act > k else \
