@@ -94,17 +94,23 @@ def _until_stored(call, should_stop, what: str):
             backoff.wait()
 
 
-def execute_claim(store: RunStore, claim, worker: str, lease_seconds: float, should_stop=None, client=None) -> str:
+def execute_claim(store: RunStore, claim, worker: str, lease_seconds: float, should_stop=None, client=None,
+                  orphaned=None) -> str:
     """Run a claimed run to its end (or cancel, failure, lost lease, or `should_stop()`, when
     the run goes back to the queue); returns the outcome.  `client`: a dask.distributed
-    Client from the operator's configuration, or None to evaluate in this process."""
+    Client from the operator's configuration, or None to evaluate in this process.
+    `orphaned()`: whether this worker's server is gone; then the process exits at once, even
+    mid-generation (the run's lease runs out and it resumes from its checkpoint elsewhere)."""
     should_stop = should_stop or (lambda: False)
     run_id = claim.run.id
     stop = threading.Event()
     keep = {"ok": True}
 
     def beat():
-        while not stop.wait(max(lease_seconds / 3, 0.05)):
+        while not stop.wait(min(max(lease_seconds / 3, 0.05), 1.0)):
+            if orphaned is not None and orphaned():
+                log.warning("worker %s: the server is gone; exiting now (run %s resumes elsewhere)", worker, run_id)
+                os._exit(3)
             try:
                 if not store.heartbeat(run_id, worker, lease_seconds):
                     keep["ok"] = False
@@ -156,12 +162,12 @@ def execute_claim(store: RunStore, claim, worker: str, lease_seconds: float, sho
 
 
 def work_once(store: RunStore, worker: str, lease_seconds: float, should_stop=None, max_attempts: int = MAX_ATTEMPTS,
-              client=None) -> str | None:
+              client=None, orphaned=None) -> str | None:
     """Claim and execute one run; None when the queue is empty."""
     claim = store.claim(worker, lease_seconds, max_attempts)
     if claim is None:
         return None
-    return execute_claim(store, claim, worker, lease_seconds, should_stop, client)
+    return execute_claim(store, claim, worker, lease_seconds, should_stop, client, orphaned)
 
 
 def limit_memory(megabytes: int | None) -> None:
@@ -224,8 +230,11 @@ def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_sec
         except ValueError:  # not the main thread
             pass
 
+    def orphaned() -> bool:
+        return parent_pid is not None and os.getppid() != parent_pid
+
     def should_stop() -> bool:
-        if parent_pid is not None and os.getppid() != parent_pid:
+        if orphaned():
             if not stopping.is_set():
                 log.warning("the server (pid %s) is gone: this worker stops", parent_pid)
             stopping.set()
@@ -245,7 +254,7 @@ def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_sec
     backoff.reset()
     while not should_stop():
         try:
-            outcome = work_once(store, me, lease_seconds, should_stop, max_attempts, client)
+            outcome = work_once(store, me, lease_seconds, should_stop, max_attempts, client, orphaned)
         except StorageUnavailable as e:  # claiming failed: wait for the store, do not exit
             log.warning("worker %s: %s; retrying in %.1f s", me, e, backoff.delay)
             backoff.wait(stopping)

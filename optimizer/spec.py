@@ -33,6 +33,11 @@ Bounds = Annotated[list[Annotated[float, Field(allow_inf_nan=False)]], Field(min
 IntBounds = Annotated[list[int], Field(min_length=2, max_length=2)]
 
 
+def _spans(lo: float, hi: float) -> bool:
+    """Real bounds far enough apart for the variation operators (not a rounding's width)."""
+    return hi - lo > 1e-9 * max(abs(lo), abs(hi), 1e-6)
+
+
 class _M(BaseModel):
     model_config = _STRICT
 
@@ -70,6 +75,8 @@ class ConstructionSpace(_M):
             lo, hi = getattr(self, name)
             if not lo <= hi:
                 raise ValueError(f"{name}: lower bound {lo} above the upper bound {hi}")
+            if name not in ("members", "plies") and not _spans(lo, hi):
+                raise ValueError(f"{name}: the bounds [{lo}, {hi}] must span more than rounding")
             if name in ("members", "plies") and lo < 1:
                 raise ValueError(f"{name}: bounds must be at least 1")
             if name in ("size", "depth", "wall", "spacing") and lo <= 0:
@@ -102,6 +109,8 @@ class DesignSpaceSpec(_M):
             lo, hi = getattr(self, name)
             if not lo < hi:
                 raise ValueError(f"{name}: lower bound {lo} must be below the upper bound {hi}")
+            if not _spans(lo, hi):
+                raise ValueError(f"{name}: the bounds [{lo}, {hi}] must span more than rounding")
         return self
 
 

@@ -137,3 +137,27 @@ def test_a_run_too_large_for_the_workers_memory_fails_as_a_run(tmp_path):
     info = store.get_run(big_run.id)
     assert info.status == "failed" and info.error.startswith("out of memory"), info
     assert store.get_run(good.id).status == "succeeded"
+
+
+def test_workers_exit_mid_generation_when_their_server_is_killed(tmp_path):
+    """Generations of several seconds: the orphaned workers do not wait for the end of one."""
+    url = f"sqlite:///{tmp_path / 'runs.sqlite'}"
+    store = open_store(url)
+    spec = resolve_spec({"preset": "thesis", "algorithm": {"population": 300, "generations": 50, "seed": 1},
+                         "evaluation": {"samples": 96},
+                         "objectives": [{"name": "frequency", "mode": "cycle_min"}, {"name": "mass"}]})
+    run = store.create_run(spec.model_dump(mode="json"), "slow", spec.algorithm.generations)
+    with served(url, 1, tmp_path, lease_seconds=3.0) as (_base, proc):
+        wait_until(lambda: store.get_run(run.id).status == "running", 60, what="the run to start")
+        wait_until(lambda: store.get_run(run.id).generation >= 1, 120, what="a first generation")
+        t_gen = time.monotonic()
+        wait_until(lambda: store.get_run(run.id).generation >= 2, 120, what="a second generation")
+        generation_s = time.monotonic() - t_gen
+        worker = [c for c in children(proc.pid) if b"spawn_main" in open(f"/proc/{c}/cmdline", "rb").read()]
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+        t0 = time.monotonic()
+        wait_until(lambda: not any(alive(w) for w in worker), 10, what="the orphaned worker to exit")
+        gone_s = time.monotonic() - t0
+    print(f"a generation takes {generation_s:.1f} s; the worker was gone {gone_s:.2f} s after the kill")
+    assert gone_s < min(2.5, generation_s)

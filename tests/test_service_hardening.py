@@ -475,3 +475,9 @@ def test_a_worker_given_a_url_that_is_no_database_stops_with_one_line(tmp_path):
                        capture_output=True, text=True, timeout=60, cwd=tmp_path)
     assert p.returncode == 2 and p.stderr.strip().startswith("error: the database URL")
     assert "Traceback" not in p.stderr
+
+
+def test_bounds_a_rounding_apart_are_refused(service):
+    client, store = service
+    spec = {"preset": "thesis", "design_space": {"l0": [0.6, 0.6000000000000001]}, "algorithm": TINY["algorithm"]}
+    assert "span more than rounding" in _error(client.post("/runs", json=spec), 422)["message"]
