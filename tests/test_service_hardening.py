@@ -429,7 +429,8 @@ def test_history_is_paged_the_store_is_bounded_and_types_are_strict(tmp_path):
     url = f"sqlite:///{tmp_path / 'runs.sqlite'}"
     store = open_store(url)
     client = TestClient(base_url="http://127.0.0.1", app=create_app(Settings(db_url=url, max_runs=2), store))
-    run_id = client.post("/runs", json=dict(TINY, algorithm={"population": 8, "generations": 5, "seed": 1})).json()["id"]
+    five = dict(TINY, algorithm={"population": 8, "generations": 5, "seed": 1})
+    run_id = client.post("/runs", json=five).json()["id"]
     assert work_once(store, "w", 10.0) == "succeeded"
     page = client.get(f"/runs/{run_id}/history?offset=1&limit=2").json()
     assert page["total"] == 5 and [h["generation"] for h in page["history"]] == [2, 3]
