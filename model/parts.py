@@ -8,13 +8,17 @@ validation error is described one line per problem, naming the field
 
 from __future__ import annotations
 
+import json
+from functools import cache
+from importlib import resources
 from typing import Annotated, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 __all__ = ["IsotropicMaterial", "PlyMaterial", "Material", "RoundSection", "RectTubeSection", "LaminateTubeSection",
            "LaminateBoxSection", "MatrixSection", "Section", "SECTION_MATERIAL_KIND", "Member", "PiJointSpec",
-           "BodyData", "PositiveFloat", "NonNegFloat", "FiniteFloat", "describe_validation_error"]
+           "BodyData", "PositiveFloat", "NonNegFloat", "FiniteFloat", "describe_validation_error", "check_section",
+           "packaged_json"]
 
 _STRICT = ConfigDict(extra="forbid")
 
@@ -194,3 +198,34 @@ def describe_validation_error(err: ValidationError) -> str:
 
 
 _UNION_TAGS = {"round", "rect_tube", "laminate_tube", "laminate_box", "matrix", "isotropic", "ply"}
+
+
+def check_section(sec, materials: dict, where: str) -> None:
+    """A section against the design's materials (ValueError naming `where`): its material
+    defined and of the kind its section needs, a laminate's wall thinner than half the section.
+    A `matrix` section has no material: its own checks are the caller's."""
+    want = SECTION_MATERIAL_KIND[sec.kind]
+    if want is None:
+        return
+    if sec.material not in materials:
+        raise ValueError(f"{where}.material: unknown material {sec.material!r} (defined: {sorted(materials)})")
+    mat = materials[sec.material]
+    if mat.kind != want:
+        raise ValueError(f"{where}.material: section kind {sec.kind!r} needs an {want!r} material, "
+                         f"{sec.material!r} is {mat.kind!r}")
+    if want == "ply":
+        wall = len(sec.layup) * mat.t
+        limit = sec.diameter if sec.kind == "laminate_tube" else min(sec.width_n, sec.depth_p)
+        if 2 * wall >= limit:
+            raise ValueError(f"{where}.layup: wall {wall:.6g} m ({len(sec.layup)} plies × {mat.t} m) must be less "
+                             f"than half the section ({limit} m)")
+
+
+@cache
+def _packaged_text(filename: str) -> str:
+    return resources.files("model").joinpath("data", filename).read_text(encoding="utf-8")
+
+
+def packaged_json(filename: str):
+    """One of the project's data files of assumed values (`model/data/`), parsed (a fresh copy)."""
+    return json.loads(_packaged_text(filename))

@@ -4,11 +4,8 @@
 
 from __future__ import annotations
 
-import json
-from functools import cache
-from importlib import resources
-
 from .delta.design import DELTA_PRESETS, DeltaDesign, delta_preset
+from .parts import packaged_json
 from .robot.description import RobotDescription
 from .smg.design import PRESETS as SMG_PRESETS
 from .smg.design import SMGDesign, preset
@@ -24,9 +21,7 @@ DESCRIPTION_PRESETS = {"orthoglide-reference": "orthoglide-reference.json"}
 ROBOT_PRESETS = sorted(set(SMG_PRESETS) | set(DELTA_PRESETS) | set(DESCRIPTION_PRESETS))
 
 
-@cache
-def _description_text(filename: str) -> str:
-    return resources.files("model").joinpath("data", filename).read_text(encoding="utf-8")
+
 
 
 def design_from_data(data: dict) -> AnyDesign:
@@ -46,7 +41,7 @@ def any_preset(name: str) -> AnyDesign:
     if name in DELTA_PRESETS:
         return delta_preset(name)
     if name in DESCRIPTION_PRESETS:
-        return RobotDescription.model_validate(json.loads(_description_text(DESCRIPTION_PRESETS[name])))
+        return RobotDescription.model_validate(packaged_json(DESCRIPTION_PRESETS[name]))
     if name in SMG_PRESETS:
         return preset(name)
     raise KeyError(f"unknown design preset {name!r}; known: {ROBOT_PRESETS}")

@@ -22,7 +22,24 @@ it and the values it was evaluated for.  Everything else of the algorithm (opera
 survival, duplicate elimination, the termination's limit) is rebuilt from the spec.
 
 `decode` checks everything it reads and raises `CheckpointError` naming the problem;
-parsing never executes anything (no pickle).
+parsing never executes anything (no pickle).  The checks cover meaning, not only structure
+(`Checkpoint.restore`, against the problem rebuilt from the spec):
+
+* every individual's X lies within the design space's bounds (to 1e-12 of the bound's
+  magnitude, at least 1e-12) and its integer and choice variables are whole numbers;
+* the designs are re-evaluated with the rebuilt problem: the stored F and G must equal the
+  evaluated ones to 1e-12 relative (absolute below magnitude 1: F and G are normalised).
+  Bit-for-bit equality holds on the machine that wrote the checkpoint, but the last bits of
+  an evaluation may differ on another CPU, numpy build or Dask worker, so a tolerance keeps
+  such honest checkpoints resumable; the stored values are kept, so the resumed run still
+  equals the uninterrupted one bit for bit.  The optimum (`opt`) is not stored: it is
+  recomputed from the checked population;
+* the counters agree with each other and with the spec: n_iter − 1 generations done (at most
+  the spec's), as many history records numbered 1, 2, …, the evaluations counted at most
+  pop_size for the initial population and n_offsprings per later generation, n_eval equal to
+  the last record's, `termination.perc` equal to pymoo's progress for that generation count,
+  `force_termination` only in a run done by the counters, times finite, ≥ 0 and below ten
+  years (each record's at most the total).
 """
 
 from __future__ import annotations
@@ -47,6 +64,8 @@ _DTYPES = {"float64": np.dtype("<f8"), "int64": np.dtype("<i8")}
 _EVALUATED = {"F", "G", "H", "dF", "dG", "dH", "ddF", "ddG", "ddH"}
 _RECORD_INTS = ("generation", "evaluations", "non_dominated", "feasible")
 _RECORD_FLOATS = ("hypervolume", "elapsed_s")
+_TOLERANCE = 1e-12  # relative to max(1, |value|): the bounds of X, the re-evaluated F and G
+_MAX_ELAPSED = 10 * 365.25 * 86400.0  # ten years, in seconds
 
 
 class CheckpointError(ValueError):
@@ -127,19 +146,21 @@ def _fields(obj, where: str, keys: set[str]) -> dict:
     return obj
 
 
-def _int(v, where: str, lo: int | None = None, hi: int | None = None) -> int:
+def _int(v, where: str, lo: int | None = None, hi: int | None = None, why: str = "") -> int:
     if not isinstance(v, int) or isinstance(v, bool):
         _fail(f"{where}: expected an integer, got {v!r}")
     if (lo is not None and v < lo) or (hi is not None and v > hi):
-        _fail(f"{where}: {v} out of range [{lo}, {'∞' if hi is None else hi}]")
+        _fail(f"{where}: {v} out of range [{lo}, {'∞' if hi is None else hi}]{why and f' ({why})'}")
     return v
 
 
-def _float(v, where: str, lo: float | None = None) -> float:
+def _float(v, where: str, lo: float | None = None, hi: float | None = None, why: str = "") -> float:
     if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
         _fail(f"{where}: expected a finite number, got {v!r}")
     if lo is not None and v < lo:
         _fail(f"{where}: {v!r} below {lo:g}")
+    if hi is not None and v > hi:
+        _fail(f"{where}: {v!r} above {hi!r}{why and f' ({why})'}")
     return float(v)
 
 
@@ -237,8 +258,8 @@ def _history(data, spec: RunSpec) -> list[dict]:
         _fields(rec, f"history.{i}", keys)
         for k in _RECORD_INTS:
             _int(rec[k], f"history.{i}.{k}", 0)
-        for k in _RECORD_FLOATS:
-            _float(rec[k], f"history.{i}.{k}")
+        _float(rec["hypervolume"], f"history.{i}.hypervolume", 0.0)
+        _float(rec["elapsed_s"], f"history.{i}.elapsed_s")
         _fields(rec["best"], f"history.{i}.best", labels)
         for k, v in rec["best"].items():
             if v is not None:
@@ -277,24 +298,40 @@ class Checkpoint:
         problem; everything is checked before anything is changed."""
         st = self.algorithm
         initialized = _bool(st["is_initialized"], "is_initialized")
-        n_eval = _int(st["n_eval"], "n_eval", 0)
         term = _fields(st["termination"], "termination", {"perc", "force_termination"})
         perc = _float(term["perc"], "termination.perc", 0.0)
         force = _bool(term["force_termination"], "termination.force_termination")
         rng = _random_state(st["random_state"])
+        n_max = algorithm.termination.n_max_gen  # the spec's generations ("n_gen" termination)
         if initialized:
-            n_iter = _int(st["n_iter"], "n_iter", 2)
+            n_iter = _int(st["n_iter"], "n_iter", 2, n_max + 1, f"the spec's {n_max} generations")
             if len(self.history) != n_iter - 1:
                 _fail(f"history has {len(self.history)} records for generation counter n_iter {n_iter} "
                       f"(expected {n_iter - 1})")
+            done = n_iter - 1
+            n_eval = _int(st["n_eval"], "n_eval", 0, _max_evaluations(algorithm, done),
+                          f"{done} generation(s) of at most {algorithm.pop_size} initial and "
+                          f"{algorithm.n_offsprings} offspring evaluations each")
+            _check_history_counters(self.history, algorithm, n_eval, self.elapsed)
             start = _float(st["start_time"], "start_time")
-            pop = _individuals(self._population(st["population"], algorithm, n_iter))
+            data = self._population(st["population"], algorithm, n_iter)
+            _check_designs(data, algorithm.problem)
+            pop = _individuals(data)
         else:
             for key in ("n_iter", "start_time", "population"):
                 if st[key] is not None:
                     _fail(f"{key} given for a run that has not started")
             if self.history:
                 _fail("history given for a run that has not started")
+            done = 0
+            n_eval = _int(st["n_eval"], "n_eval", 0, 0, "a run that has not started")
+        if force and done < n_max:
+            _fail(f"termination.force_termination is set in a run that is not done "
+                  f"({done} of the spec's {n_max} generations)")
+        expected = 1.0 if force else done / n_max  # pymoo's MaximumGenerationTermination progress
+        if perc != expected:
+            _fail(f"termination.perc {perc!r} does not match the counters "
+                  f"({done} of {n_max} generations: {expected!r})")
         if initialized:
             algorithm.pop, algorithm.off, algorithm.n_iter = pop, None, n_iter
             algorithm.is_initialized, algorithm.start_time = True, start
@@ -346,6 +383,58 @@ class Checkpoint:
         return out
 
 
+def _max_evaluations(algorithm, generations: int) -> int:
+    """The most evaluations `generations` generations can count: the initial population
+    (at most pop_size after duplicate elimination), then at most n_offsprings per generation."""
+    return algorithm.pop_size + algorithm.n_offsprings * (generations - 1)
+
+
+def _check_history_counters(history: list[dict], algorithm, n_eval: int, elapsed: float) -> None:
+    """Records numbered 1, 2, … with non-decreasing evaluation counts within what each
+    generation can count, the last one's equal to n_eval; feasible and non-dominated
+    counts within the population; elapsed times non-decreasing, at most the run's."""
+    prev = 0
+    for i, rec in enumerate(history):
+        _float(rec["elapsed_s"], f"history.{i}.elapsed_s", history[i - 1]["elapsed_s"] if i else 0.0, elapsed,
+               "the run's elapsed time")
+        if rec["generation"] != i + 1:
+            _fail(f"history.{i}.generation is {rec['generation']}, expected {i + 1}")
+        _int(rec["evaluations"], f"history.{i}.evaluations", prev, _max_evaluations(algorithm, i + 1),
+             f"generation {i + 1}: at least the previous record's, at most what {i + 1} generation(s) count")
+        prev = rec["evaluations"]
+        _int(rec["feasible"], f"history.{i}.feasible", 0, algorithm.pop_size, "the population")
+        _int(rec["non_dominated"], f"history.{i}.non_dominated", 0, rec["feasible"], "the feasible designs")
+    if history and history[-1]["evaluations"] != n_eval:
+        _fail(f"n_eval {n_eval} differs from the last history record's {history[-1]['evaluations']} evaluations")
+
+
+def _check_designs(pop: dict, problem) -> None:
+    """Every X within the problem's bounds, whole integer and choice variables, and the
+    stored F and G those of the designs (re-evaluated with the rebuilt problem)."""
+    X, names = pop["X"], problem.space.names
+    xl, xu = np.asarray(problem.xl, dtype=float), np.asarray(problem.xu, dtype=float)
+    tol = _TOLERANCE * np.maximum(1.0, np.maximum(np.abs(xl), np.abs(xu)))
+    outside = (X < xl - tol) | (X > xu + tol)
+    if outside.any():
+        i, j = np.argwhere(outside)[0]
+        _fail(f"individual {i} has {names[j]} = {float(X[i, j])!r} outside its bounds "
+              f"[{float(xl[j])!r}, {float(xu[j])!r}]")
+    fractional = (X != np.rint(X)) & np.asarray(problem.space.integer, dtype=bool)
+    if fractional.any():
+        i, j = np.argwhere(fractional)[0]
+        _fail(f"individual {i} has {names[j]} = {float(X[i, j])!r}, not a whole number "
+              f"(an integer or choice variable)")
+    ev = problem.evaluate_population(X)
+    for key, what in (("F", "objective"), ("G", "constraint")):
+        stored, evaluated = pop[key], np.asarray(getattr(ev, key), dtype=float).reshape(pop[key].shape)
+        scale = np.maximum(1.0, np.maximum(np.abs(stored), np.abs(evaluated)))
+        wrong = ~(np.abs(stored - evaluated) <= _TOLERANCE * scale)
+        if wrong.any():
+            i, j = np.argwhere(wrong)[0]
+            _fail(f"the stored {what} values do not match the designs ({key}[{i}, {j}] stored "
+                  f"{float(stored[i, j])!r}, evaluated {float(evaluated[i, j])!r})")
+
+
 def _individuals(pop: dict):
     """The pymoo Population of the checked arrays (one Individual per row)."""
     from pymoo.core.individual import Individual
@@ -370,7 +459,7 @@ def decode(data: bytes) -> Checkpoint:
     doc = _document(data)
     spec = _spec(doc["spec"])
     history = _history(doc["history"], spec)
-    elapsed = _float(doc["elapsed"], "elapsed", 0.0)
+    elapsed = _float(doc["elapsed"], "elapsed", 0.0, _MAX_ELAPSED, "ten years")
     st = _fields(doc["algorithm"], "algorithm", {"is_initialized", "n_iter", "n_eval", "start_time", "termination",
                                                  "random_state", "population"})
     return Checkpoint(spec, history, elapsed, st)

@@ -5,6 +5,7 @@ import base64
 import copy
 import json
 import pickle
+import re
 
 import numpy as np
 import pytest
@@ -137,10 +138,14 @@ def _tamper(data, change):
     return json.dumps(doc).encode()
 
 
-def _set_x(doc, fn):
-    x = doc["algorithm"]["population"]["X"]
+def _set(doc, key, fn):
+    x = doc["algorithm"]["population"][key]
     a = np.frombuffer(base64.b64decode(x["data"]), "<f8").reshape(x["shape"]).copy()
-    doc["algorithm"]["population"]["X"] = _array(fn(a))
+    doc["algorithm"]["population"][key] = _array(fn(a))
+
+
+def _set_x(doc, fn):
+    _set(doc, "X", fn)
 
 
 def _nan(a):
@@ -224,5 +229,129 @@ def test_a_not_started_checkpoint_with_progress_is_refused(good):
     record = json.loads(good)["history"][0]
     for change, message in ((lambda doc: doc["algorithm"].update(n_iter=3), "n_iter given for a run that has not"),
                             (lambda doc: doc.update(history=[record]), "history given for a run that has not")):
+        with pytest.raises(CheckpointError, match=message):
+            OptimizationRun.from_state(_tamper(fresh, change))
+
+
+# -- meaning, not only structure: forged values that a resume would otherwise accept -----
+
+def _put(i, j, value):
+    def change(a):
+        a[i, j] = value
+        return a
+    return change
+
+
+def _swap_rows(a):
+    a[[2, 5]] = a[[5, 2]]
+    return a
+
+
+def _record(i, **values):
+    return lambda doc: doc["history"][i].update(values)
+
+
+def _termination(**values):
+    return lambda doc: doc["algorithm"]["termination"].update(values)
+
+
+FORGED = {  # the `good` checkpoint: THESIS (population 12, 6 generations) after 2 generations
+    "l0 far outside its bounds": (lambda doc: _set_x(doc, _put(3, 0, 50.0)),
+                                  r"individual 3 has l0 = 50\.0 outside its bounds \[0\.5, 0\.7\]"),
+    "X just below its bound": (lambda doc: _set_x(doc, _put(1, 3, 0.01 - 1e-9)),
+                               r"individual 1 has w_II = 0\.009999999 outside its bounds \[0\.01, 0\.1\]"),
+    "designs swapped (in bounds)": (lambda doc: _set_x(doc, _swap_rows),
+                                    r"the stored objective values do not match the designs \(F\[2, 0\] stored "),
+    "forged F": (lambda doc: _set(doc, "F", _put(2, 0, -1e6)),
+                 r"the stored objective values do not match the designs \(F\[2, 0\] stored -1000000\.0, "
+                 r"evaluated -\d"),
+    "F off by 1e-9 relative": (lambda doc: _set(doc, "F", lambda a: a * (1 + 1e-9)),
+                               r"the stored objective values do not match the designs \(F\[0, 0\]"),
+    "forged G (CV unchanged)": (lambda doc: _set(doc, "G", _put(0, 0, -0.5)),
+                                r"the stored constraint values do not match the designs "
+                                r"\(G\[0, 0\] stored -0\.5, evaluated 0\.0\)"),
+    "perc forged": (_termination(perc=1.0), r"termination\.perc 1\.0 does not match the counters "
+                                            r"\(2 of 6 generations: 0\.3333333333333333\)"),
+    "perc forged low": (_termination(perc=0.0), r"termination\.perc 0\.0 does not match the counters"),
+    "force_termination forged": (_termination(force_termination=True),
+                                 r"termination\.force_termination is set in a run that is not done "
+                                 r"\(2 of the spec's 6 generations\)"),
+    "n_eval 2**70": (lambda doc: doc["algorithm"].update(n_eval=2**70),
+                     r"n_eval: 1180591620717411303424 out of range \[0, 24\] \(2 generation\(s\) of at most 12 "
+                     r"initial and 12 offspring evaluations each\)"),
+    "n_eval above what 2 generations count": (lambda doc: doc["algorithm"].update(n_eval=25),
+                                              r"n_eval: 25 out of range \[0, 24\]"),
+    "n_eval not the history's": (lambda doc: doc["algorithm"].update(n_eval=23),
+                                 r"n_eval 23 differs from the last history record's 24 evaluations"),
+    "history evaluations beyond the first generation's": (_record(0, evaluations=13),
+                                                          r"history\.0\.evaluations: 13 out of range \[0, 12\]"),
+    "history evaluations decreasing": (_record(1, evaluations=11),
+                                       r"history\.1\.evaluations: 11 out of range \[12, 24\]"),
+    "history renumbered": (_record(0, generation=5), r"history\.0\.generation is 5, expected 1"),
+    "history feasible beyond the population": (_record(1, feasible=13),
+                                               r"history\.1\.feasible: 13 out of range \[0, 12\]"),
+    "history non-dominated beyond the feasible": (_record(0, non_dominated=11),
+                                                  r"history\.0\.non_dominated: 11 out of range \[0, 10\]"),
+    "history negative hypervolume": (_record(0, hypervolume=-1.0), r"history\.0\.hypervolume: -1\.0 below 0"),
+    "history longer than the counter": (lambda doc: doc["history"].append(doc["history"][-1]),
+                                        "history has 3 records for generation counter n_iter 3"),
+    "n_iter beyond the spec's generations": (lambda doc: doc["algorithm"].update(n_iter=99),
+                                             r"n_iter: 99 out of range \[2, 7\] \(the spec's 6 generations\)"),
+    "elapsed beyond ten years": (lambda doc: doc.update(elapsed=1e12),
+                                 r"elapsed: 1000000000000\.0 above 315576000\.0 \(ten years\)"),
+    "negative elapsed": (lambda doc: doc.update(elapsed=-1.0), r"elapsed: -1\.0 below 0"),
+    "record time beyond the run's": (lambda doc: doc.update(elapsed=doc["history"][0]["elapsed_s"] / 2),
+                                     r"history\.0\.elapsed_s: [\d.e-]+ above [\d.e-]+ \(the run's elapsed time\)"),
+    "record times decreasing": (lambda doc: doc["history"][1].update(elapsed_s=doc["history"][0]["elapsed_s"] / 2),
+                                r"history\.1\.elapsed_s: [\d.e-]+ below [\d.e-]+"),
+    "negative record time": (_record(0, elapsed_s=-1.0), r"history\.0\.elapsed_s: -1\.0 below 0"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(FORGED))
+def test_forged_checkpoints_are_refused_naming_the_problem(good, case):
+    """Well-formed checkpoints whose values do not belong together (designs out of bounds,
+    objectives or constraints not those of the designs, counters that disagree) are refused."""
+    change, message = FORGED[case]
+    with pytest.raises(CheckpointError, match=message) as e:
+        OptimizationRun.from_state(_tamper(good, change))
+    assert str(e.value).startswith("checkpoint: ") and len(str(e.value).splitlines()) == 1
+
+
+def test_a_non_integer_choice_variable_is_refused():
+    run = _steps(resolve_spec(MIXED), 1)
+    space = run.problem.space
+    j = int(np.flatnonzero(space.integer)[0])
+    assert space.names[j] == "proximal.kind"
+    value = float(run.algorithm.pop.get("X")[4, j])
+    forged = value + 0.5 if value + 0.5 <= space.xu[j] else value - 0.5
+    message = rf"individual 4 has proximal\.kind = {re.escape(repr(forged))}, not a whole number \(an integer or choice"
+    with pytest.raises(CheckpointError, match=message):
+        OptimizationRun.from_state(_tamper(run.state(), lambda doc: _set_x(doc, _put(4, j, forged))))
+    OptimizationRun.from_state(run.state())  # the honest one resumes
+
+
+def test_a_last_bit_difference_is_accepted_and_the_stored_values_kept(good):
+    """F and G are compared to 1e-12 relative (another CPU or numpy build may differ in the
+    last bits); the stored values are restored, not the re-evaluated ones."""
+    off = _tamper(good, lambda doc: _set(doc, "F", lambda a: np.nextafter(a, np.inf)))
+    run = OptimizationRun.from_state(off)
+    F = np.frombuffer(base64.b64decode(json.loads(off)["algorithm"]["population"]["F"]["data"]), "<f8")
+    assert run.algorithm.pop.get("F").tobytes() == F.tobytes()
+    assert run.algorithm.pop.get("F").tobytes() != OptimizationRun.from_state(good).algorithm.pop.get("F").tobytes()
+
+
+def test_a_finished_run_may_be_force_terminated():
+    done = _steps(resolve_spec(THESIS), 6).state()
+    run = OptimizationRun.from_state(_tamper(done, _termination(force_termination=True)))
+    assert run.done and run.algorithm.termination.perc == 1.0
+
+
+def test_a_not_started_checkpoint_with_counters_is_refused():
+    fresh = OptimizationRun(resolve_spec(THESIS)).state()
+    for change, message in (
+            (lambda doc: doc["algorithm"].update(n_eval=5), r"n_eval: 5 out of range \[0, 0\] \(a run that has not"),
+            (_termination(perc=0.5), r"termination\.perc 0\.5 does not match the counters \(0 of 6 generations"),
+            (_termination(force_termination=True), r"force_termination is set in a run that is not done \(0 of")):
         with pytest.raises(CheckpointError, match=message):
             OptimizationRun.from_state(_tamper(fresh, change))

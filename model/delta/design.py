@@ -7,14 +7,22 @@ inertias in the limb axes (u_k, t_k, e_z), the platform's from P_c = P − h e_z
 
 from __future__ import annotations
 
-import json
-from functools import cache
-from importlib import resources
 from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from ..parts import SECTION_MATERIAL_KIND, BodyData, FiniteFloat, Material, NonNegFloat, PositiveFloat, Section, _Model
+from ..parts import (
+    SECTION_MATERIAL_KIND,
+    BodyData,
+    FiniteFloat,
+    Material,
+    NonNegFloat,
+    PositiveFloat,
+    Section,
+    _Model,
+    check_section,
+    packaged_json,
+)
 
 __all__ = ["DeltaDesign", "DeltaGeometry", "DELTA_PRESETS", "delta_preset"]
 
@@ -78,19 +86,7 @@ class DeltaDesign(_Model):
             if want is None:
                 raise ValueError(f"{part}.section: a matrix section is not supported for a Delta member "
                                  "(its length changes with the design)")
-            if sec.material not in self.materials:
-                raise ValueError(f"{part}.section.material: unknown material {sec.material!r} "
-                                 f"(defined: {sorted(self.materials)})")
-            mat = self.materials[sec.material]
-            if mat.kind != want:
-                raise ValueError(f"{part}.section.material: section kind {sec.kind!r} needs an {want!r} material, "
-                                 f"{sec.material!r} is {mat.kind!r}")
-            if want == "ply":
-                wall = len(sec.layup) * mat.t
-                limit = sec.diameter if sec.kind == "laminate_tube" else min(sec.width_n, sec.depth_p)
-                if 2 * wall >= limit:
-                    raise ValueError(f"{part}.section.layup: wall {wall:.6g} m must be less than half the "
-                                     f"section ({limit} m)")
+            check_section(sec, self.materials, f"{part}.section")
         g = self.geometry
         if g.forearm <= g.bar_spacing / 2:
             raise ValueError("geometry.forearm: must be longer than half the bar spacing")
@@ -98,11 +94,6 @@ class DeltaDesign(_Model):
 
     def to_interchange(self) -> dict:
         return self.model_dump(mode="json")
-
-
-@cache
-def _preset_text(filename: str) -> str:
-    return resources.files("model").joinpath("data", filename).read_text(encoding="utf-8")
 
 
 #: Named Delta presets: name -> data file under model/data.
@@ -113,4 +104,4 @@ def delta_preset(name: str = "delta-reference") -> DeltaDesign:
     """A named Delta preset (a fresh copy)."""
     if name not in DELTA_PRESETS:
         raise KeyError(f"unknown Delta preset {name!r}; known: {sorted(DELTA_PRESETS)}")
-    return DeltaDesign.model_validate(json.loads(_preset_text(DELTA_PRESETS[name])))
+    return DeltaDesign.model_validate(packaged_json(DELTA_PRESETS[name]))

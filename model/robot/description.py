@@ -216,20 +216,16 @@ class RobotDescription(_M):
                                      "(a flattened parallelogram)")
 
     def _sections_known(self) -> None:
-        from ..parts import SECTION_MATERIAL_KIND
+        from ..parts import check_section
 
         def check(sec, where):
             if isinstance(sec, str):
                 if sec not in self.sections:
                     raise ValueError(f"{where}: no section {sec!r} (sections: {sorted(self.sections)})")
                 sec = self.sections[sec]
-            want = SECTION_MATERIAL_KIND[sec.kind]
-            if want is None:
+            if sec.kind == "matrix":
                 raise ValueError(f"{where}: a matrix section is not supported in a description yet")
-            if sec.material not in self.materials:
-                raise ValueError(f"{where}.material: unknown material {sec.material!r}")
-            if self.materials[sec.material].kind != want:
-                raise ValueError(f"{where}.material: section kind {sec.kind!r} needs an {want!r} material")
+            check_section(sec, self.materials, where)
 
         for i, j in enumerate(self.joints):
             if isinstance(j, MemberJoint):

@@ -9,10 +9,7 @@ file of assumed values, ``model/data/reference-design.json`` (package data).
 
 from __future__ import annotations
 
-import json
 import math
-from functools import cache
-from importlib import resources
 from typing import Annotated
 
 from pydantic import Field, field_validator, model_validator
@@ -26,7 +23,9 @@ from ..parts import (
     PiJointSpec,
     PositiveFloat,
     _Model,
+    check_section,
     describe_validation_error,
+    packaged_json,
 )
 
 __all__ = ["SMGDesign", "Geometry", "Pose", "preset", "PRESETS", "design_from_thesis_vector", "thesis_link_lengths",
@@ -103,35 +102,12 @@ class SMGDesign(_Model):
                             f"geometry.{lname} is {length} m"
                         )
                     continue
-                name = sec.material
-                if name not in self.materials:
-                    raise ValueError(
-                        f"{base}.material: unknown material {name!r} (defined: {sorted(self.materials)})"
-                    )
-                mat = self.materials[name]
-                if mat.kind != want:
-                    raise ValueError(
-                        f"{base}.material: section kind {sec.kind!r} needs an {want!r} material, "
-                        f"{name!r} is {mat.kind!r}"
-                    )
-                if want == "ply":
-                    wall = len(sec.layup) * mat.t
-                    limit = sec.diameter if sec.kind == "laminate_tube" else min(sec.width_n, sec.depth_p)
-                    if 2 * wall >= limit:
-                        raise ValueError(
-                            f"{base}.layup: wall {wall:.6g} m ({len(sec.layup)} plies × {mat.t} m) must be less "
-                            f"than half the section ({limit} m)"
-                        )
+                check_section(sec, self.materials, base)
         return self
 
     def to_interchange(self) -> dict:
         """The design as an interchange-format dict (JSON-serialisable)."""
         return self.model_dump(mode="json")
-
-
-@cache
-def _preset_data(filename: str) -> str:
-    return resources.files("model").joinpath("data", filename).read_text(encoding="utf-8")
 
 
 #: Named presets: name -> data file under model/data.
@@ -142,7 +118,7 @@ def preset(name: str = "reference") -> SMGDesign:
     """A named preset design (a fresh copy; see PRESETS)."""
     if name not in PRESETS:
         raise KeyError(f"unknown design preset {name!r}; known: {sorted(PRESETS)}")
-    return SMGDesign.model_validate(json.loads(_preset_data(PRESETS[name])))
+    return SMGDesign.model_validate(packaged_json(PRESETS[name]))
 
 
 def thesis_link_lengths(l0, theta2, theta3, w_ii, a_ii, l1, a1, h, z_p):
