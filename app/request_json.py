@@ -54,6 +54,8 @@ def parse_json(raw: bytes | str, max_depth: int = MAX_DEPTH) -> Any:
             raise JSONBodyError(f"the body is not UTF-8 text (byte {e.start})") from None
     if not raw.strip():
         return None
+    if "\x00" in raw or "\\u0000" in raw:
+        raise JSONBodyError("the body contains a NUL character (\\u0000), which no field of this service takes")
     try:
         doc = json.loads(raw, parse_constant=_refuse_constant)
     except json.JSONDecodeError as e:

@@ -482,3 +482,31 @@ def test_bounds_a_rounding_apart_are_refused(service):
     client, store = service
     spec = {"preset": "thesis", "design_space": {"l0": [0.6, 0.6000000000000001]}, "algorithm": TINY["algorithm"]}
     assert "span more than rounding" in _error(client.post("/runs", json=spec), 422)["message"]
+
+
+def test_health_answers_quickly_while_a_writer_holds_the_database(tmp_path):
+    import sqlite3
+    import time
+
+    path = tmp_path / "runs.sqlite"
+    url = f"sqlite:///{path}"
+    client = TestClient(base_url="http://127.0.0.1", app=create_app(Settings(db_url=url), open_store(url)))
+    assert client.get("/health").status_code == 200
+    other = sqlite3.connect(path, isolation_level=None)
+    other.execute("BEGIN IMMEDIATE")  # a long writer elsewhere
+    try:
+        t0 = time.monotonic()
+        _error(client.get("/health"), 503)
+        assert time.monotonic() - t0 < 10
+    finally:
+        other.execute("ROLLBACK")
+        other.close()
+    assert client.get("/health").status_code == 200
+
+
+def test_a_nul_character_is_refused_before_any_store_sees_it(service):
+    client, store = service
+    body = b'{"preset": "thesis", "name": "a\\u0000b"}'
+    assert "NUL" in _error(client.post("/runs", content=body, headers={"content-type": "application/json"}),
+                           422)["message"]
+    assert store.count("queued") == 0

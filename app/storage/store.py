@@ -483,7 +483,15 @@ class SQLStore(RunStore):
 
     @_translated
     def probe(self) -> None:
-        with self._tx() as s:
+        """A write within a couple of seconds (SQLite: a short busy timeout of its own, so that a
+        long writer makes the probe answer 'unavailable' quickly instead of waiting a minute)."""
+        self._check_file()
+        if self.sqlite and getattr(self, "_probe_session", None) is None:
+            probe_engine = create_engine(self.url, connect_args={"timeout": 2.0, "check_same_thread": False})
+            self._sqlite_events(probe_engine, True, 2.0)
+            self._probe_session = sessionmaker(probe_engine, expire_on_commit=False)
+        session = self._probe_session if self.sqlite else self._write
+        with session() as s, s.begin():
             row = s.get(ServiceProbe, 1)
             if row is None:
                 s.add(ServiceProbe(id=1, probed_at=now_utc()))
