@@ -15,7 +15,7 @@ from reference import delta_opensees as fe
 from model.delta.analysis import delta_cycle_poses, delta_frequencies, delta_stiffness
 from model.delta.design import DeltaDesign
 
-REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "design" / "delta-reference.json"
+REFERENCE = Path(__file__).resolve().parents[1] / "model" / "data" / "delta-reference.json"  # = DELTA.md's file
 POSES = [(0.0, 0.0, 0.75), (0.1, 0.0, 0.8), (-0.05, 0.1, 0.8), (0.0, -0.15, 0.7), (0.12, 0.12, 0.85),
          (0.0, 0.0, 0.9)]
 
@@ -95,3 +95,11 @@ def test_a_batch_of_designs_equals_the_designs_one_by_one():
     for j, d in enumerate(designs):
         one = delta_stiffness(d, POSES[:3])
         assert np.allclose(both.K[j], one.K[0], rtol=1e-12, atol=0)
+
+
+def test_the_packaged_delta_is_the_specifications_file():
+    shared = Path(__file__).resolve().parents[2] / "shared" / "design" / "delta-reference.json"
+    packaged = json.loads(REFERENCE.read_text(encoding="utf-8"))
+    if shared.exists():  # the specification's copy, beside the checkout (as in CI)
+        assert json.loads(shared.read_text(encoding="utf-8")) == packaged
+    assert DeltaDesign.model_validate(packaged).name == "delta-reference"
