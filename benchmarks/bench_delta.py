@@ -26,6 +26,8 @@ from bench_stiffness import RateTable, timed  # noqa: E402
 
 from model.delta import DeltaDesign, delta_frequencies, delta_preset, delta_stiffness  # noqa: E402
 from model.delta.analysis import as_delta_batch, delta_cycle_poses  # noqa: E402
+from model.robot import compile_robot, inverse_kinematics, robot_stiffness  # noqa: E402
+from model.robots import as_description  # noqa: E402
 
 
 def random_designs(n: int, rng) -> list[DeltaDesign]:
@@ -75,6 +77,12 @@ def main() -> int:
     for n in (100, 10_000):
         poses = delta_cycle_poses(ref, n)
         row(n, "frequencies: 1 design × n poses", timed(lambda p=poses: delta_frequencies(one, p), min_time))
+    described = compile_robot(as_description(design))
+    for n in (100, 10_000):
+        poses = delta_cycle_poses(ref, n)
+        row(n, "generic path: 6×6, 1 × n poses", timed(lambda p=poses: robot_stiffness(described, p), min_time))
+        row(n, "generic Newton IK alone, 1 × n", timed(lambda p=poses: inverse_kinematics(described, p[None]),
+                                                        min_time))
     return 0
 
 
