@@ -346,6 +346,7 @@ def cmd_frequencies(args) -> int:
 
 def cmd_analyze(args) -> int:
     from .analysis import write_analysis
+    from .robot_analysis import write_robot_analysis
 
     design = load_any_design(args.design)
     if args.samples < 2:
@@ -353,30 +354,22 @@ def cmd_analyze(args) -> int:
     if args.samples > MAX_ANALYSIS_SAMPLES:
         raise CliError(f"--samples: at most {MAX_ANALYSIS_SAMPLES}, got {args.samples}")
     out = output_folder(args.out)
-    if not isinstance(design, SMGDesign):
-        from .robot_analysis import write_robot_analysis
-
-        try:
-            summary = write_robot_analysis(design, out, args.samples)
-        except ValueError as e:
-            raise CliError(str(e)) from None
-        if args.json:
-            print(json.dumps(summary, indent=1))
-        else:
-            print(f"design {design.name} ({design.robot}): analysis along the test cycle ({args.samples} samples) "
-                  f"written to {out}/")
-            print(f"  κ_t {summary['kappa_t_min_N']:.6g} N (at t = {summary['kappa_t_min_at_s']:.4f} s) to "
-                  f"{summary['kappa_t_max_N']:.6g} N; κ_r {summary['kappa_r_min_Nm']:.6g} N·m (at t = "
-                  f"{summary['kappa_r_min_at_s']:.4f} s) to {summary['kappa_r_max_Nm']:.6g} N·m")
-            print(f"  lowest natural frequency {summary['lowest_frequency_hz']:.4g} Hz at "
-                  f"t = {summary['lowest_frequency_at_s']:.4f} s")
-        return 0
+    smg = isinstance(design, SMGDesign)
+    writer = write_analysis if smg else write_robot_analysis  # the SMG's full set, or a Delta's / description's
     try:
-        summary = write_analysis(design, out, args.samples)
+        summary = writer(design, out, args.samples)
     except ValueError as e:
         raise CliError(str(e)) from None
     if args.json:
         print(json.dumps(summary, indent=1))
+    elif not smg:
+        print(f"design {design.name} ({design.robot}): analysis along the test cycle ({args.samples} samples) "
+              f"written to {out}/")
+        print(f"  κ_t {summary['kappa_t_min_N']:.6g} N (at t = {summary['kappa_t_min_at_s']:.4f} s) to "
+              f"{summary['kappa_t_max_N']:.6g} N; κ_r {summary['kappa_r_min_Nm']:.6g} N·m (at t = "
+              f"{summary['kappa_r_min_at_s']:.4f} s) to {summary['kappa_r_max_Nm']:.6g} N·m")
+        print(f"  lowest natural frequency {summary['lowest_frequency_hz']:.4g} Hz at "
+              f"t = {summary['lowest_frequency_at_s']:.4f} s")
     else:
         print(f"design {design.name}: analysis along the test cycle ({args.samples} samples) written to {out}/")
         print(f"  min κ_t {summary['kappa_t_min_N']:.6g} N at t = {summary['kappa_t_min_at_s']:.4f} s; "
