@@ -50,3 +50,15 @@ def generalized_eigh(k, m, vectors: bool = True) -> tuple[np.ndarray, np.ndarray
         return np.linalg.eigvalsh(a), None
     lam, y = np.linalg.eigh(a)
     return lam, np.swapaxes(inv, -1, -2) @ y
+
+
+def squared_frequencies(k, m) -> np.ndarray:
+    """ω² of ``K v = ω² M v`` ascending (..., n) for positive definite K and positive
+    semidefinite M: the massless directions (a point mass's rotations) at +inf.  Through the
+    reciprocal pencil ``M v = μ K v`` (μ = 1/ω², K = L Lᵀ), which needs no inverse of M."""
+    inv = np.linalg.inv(np.linalg.cholesky(k))
+    a = inv @ m @ np.swapaxes(inv, -1, -2)
+    mu = np.linalg.eigvalsh(0.5 * (a + np.swapaxes(a, -1, -2)))[..., ::-1]  # largest μ: lowest ω
+    top = np.max(np.abs(mu), axis=-1, keepdims=True)
+    with np.errstate(divide="ignore"):
+        return np.where(mu > 1e-12 * top, 1.0 / np.where(mu > 0, mu, 1.0), np.inf)

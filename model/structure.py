@@ -37,7 +37,7 @@ from .inertia import rigid_body_inertia
 from .screws import joint_screws
 
 __all__ = ["MemberEnd", "FlexibleMember", "RigidBody", "GroundedSpring", "Structure", "articulate",
-           "frequencies_from_eigenvalues",
+           "frequencies_from_eigenvalues", "unheld", "UNHELD_REASON",
            "describe_mechanism", "GROUND", "IDLE_TOL"]
 
 GROUND = "ground"
@@ -146,7 +146,7 @@ class Structure:
             else:
                 asm.add_spring(sp.k, asm.attach(bodies[sp.body], sp.point), asm.attach(bodies[sp.other], sp.point))
         for b in self.bodies:
-            if np.any(np.asarray(b.mass) > 0):
+            if np.any(np.asarray(b.mass) > 0) or (b.inertia is not None and np.any(np.asarray(b.inertia) != 0)):
                 com = b.ref if b.com is None else b.com
                 inertia = np.zeros(np.shape(com)[:-1] + (3, 3)) if b.inertia is None else b.inertia
                 asm.add_inertia(bodies[b.name], rigid_body_inertia(b.mass, com, inertia, b.ref))
@@ -200,11 +200,29 @@ class Structure:
         return condense(h, keep), m[..., keep[:, None], keep[None, :]], keep_names
 
 
+#: a 6×6 whose scaled least eigenvalue is below this leaves the platform a mechanism
+UNHELD_TOL = 1e-9
+UNHELD_REASON = "the platform is not held in all its freedoms (a mechanism: the 6×6 is singular)"
+
+
+def unheld(k) -> np.ndarray:
+    """Whether a 6×6 (…, 6, 6) leaves its body free in some direction (a mechanism in the kept
+    coordinates themselves): the least eigenvalue of ``D^-½ K D^-½`` (D = diag K, so that
+    rotations and translations compare) below UNHELD_TOL; NaN items are False (reported apart)."""
+    k = np.asarray(k, dtype=float)
+    finite = np.all(np.isfinite(k), axis=(-1, -2))
+    d = np.sqrt(np.abs(np.diagonal(np.where(finite[..., None, None], k, np.eye(6)), axis1=-2, axis2=-1)))
+    d = np.where(d > 0, d, 1.0)
+    scaled = np.where(finite[..., None, None], k, np.eye(6)) / (d[..., :, None] * d[..., None, :])
+    return finite & (np.linalg.eigvalsh(scaled)[..., 0] < UNHELD_TOL)
+
+
 def frequencies_from_eigenvalues(lam) -> np.ndarray:
     """Natural frequencies (Hz) from eigenvalues ω² of ``K v = ω² M v``; a locked freedom's
     (above 1e190, see `Structure.stiffness_and_mass`) is +inf."""
     lam = np.asarray(lam, dtype=float)
-    f = np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi)
+    with np.errstate(invalid="ignore"):
+        f = np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi)
     return np.where(lam > 1e190, np.inf, f)
 
 

@@ -146,3 +146,38 @@ def test_expressions_are_arithmetic_only():
 def test_the_published_json_schema_is_the_models():
     schema = json.loads((Path(__file__).resolve().parents[1] / "docs" / "robot-description.schema.json").read_text())
     assert schema == RobotDescription.model_json_schema()
+
+
+def _ortho_with(change):
+    d = json.loads(ORTHO.read_text())
+    change(d)
+    return RobotDescription.model_validate(d)
+
+
+def test_a_reversed_two_freedom_joint_keeps_each_stiffness_on_its_own_freedom():
+    """Limb 1's revolute R11 becomes a cylindrical joint with unequal stiffnesses on its rotation
+    and its translation; writing the joint from the other side changes nothing."""
+    def cylindrical(d, reverse):
+        j = next(x for x in d["joints"] if x["name"] == "R11")
+        j.update(kind="C", actuation={"stiffness": [5e3, 1e7]})
+        if reverse:
+            j["parent"], j["child"] = j["child"], j["parent"]
+
+    poses = [[0.02, -0.03, 0.04], [0.0, 0.0, 0.0]]
+    a = robot_stiffness(_ortho_with(lambda d: cylindrical(d, False)), poses)
+    b = robot_stiffness(_ortho_with(lambda d: cylindrical(d, True)), poses)
+    assert a.ok.all() and b.ok.all()
+    assert np.max(np.abs(a.K - b.K)) <= 1e-9 * np.max(np.abs(a.K))
+
+
+def test_mixed_batches_are_refused_and_rotations_of_pi_are_solved():
+    rigid = any_preset("orthoglide-reference")
+    soft = _ortho_with(lambda d: [j.update(actuation={"stiffness": 2e6}) for j in d["joints"] if j["kind"] == "P"])
+    with pytest.raises(ValueError, match="share one structure"):
+        compile_robot([rigid, soft])
+    from model.robot.kinematics import rodrigues, rotation_vector
+
+    for v in ([0, 0, np.pi], [np.pi / np.sqrt(2), np.pi / np.sqrt(2), 0.0], [0, 0, np.pi - 1e-7], [1e-9, 0, 0]):
+        v = np.array(v, float)
+        back = rotation_vector(rodrigues(v))
+        assert np.allclose(rodrigues(back), rodrigues(v), atol=1e-12), v

@@ -55,3 +55,21 @@ def test_generic_ik_equals_the_smg_closed_form():
         assert np.max(np.abs(q[:, 0] - dth[:, 0])) < 1e-10
         assert min(np.max(np.abs(q[:, 1] - s * dth[:, 1])) for s in (1, -1)) < 1e-10
         assert min(np.max(np.abs(q[:, 2] - s * dth[:, 2])) for s in (1, -1)) < 1e-10
+
+
+def test_a_reference_pose_that_is_turned_and_another_rotation_ratio_are_kept():
+    """The description's home is the design's reference pose, φ_ref ≠ 0 included: pose angles
+    stay absolute (φ = π too), and the cycle turns by ψ/ρ with the design's ρ."""
+    data = preset().to_interchange()
+    data["reference_pose"]["phi"] = 0.4
+    data["geometry"]["rotation_ratio"] = 3.0
+    from model.smg.design import SMGDesign
+
+    design = SMGDesign.model_validate(data)
+    poses = np.concatenate([cycle_poses(np.array(design.reference_pose.as_tuple()), 3.0, 7),
+                            [[0.3, 0.0, 0.991, np.pi], [0.3, 0.0, 0.991, -np.pi + 1e-9]]])
+    a, b = robot_stiffness(smg_description(design), poses), evaluate_stiffness(design, poses)
+    assert np.array_equal(a.ok, b.ok) and a.ok.all()
+    scale = np.sqrt(np.abs(np.einsum("...ii->...i", b.K[0])))
+    assert np.max(np.abs(a.K[0] - b.K[0]) / (scale[..., :, None] * scale[..., None, :])) < 1e-11
+    assert np.allclose(robot_stiffness(smg_description(design), cycle=7).poses, poses[None, :7], atol=1e-12)

@@ -72,3 +72,33 @@ def test_a_real_mechanism_is_reported_with_the_freedom_that_moves():
     asm, _ = st.assembly()
     text = describe_mechanism(asm.hessian()[0, 0], asm.indices(PLATFORM), asm.names, asm.sizes)
     assert text.startswith("elbow1 ") and "mechanism" in text
+
+
+def test_a_platform_left_free_in_its_own_coordinates_is_reported():
+    """A Delta whose bar pairs have no spacing (one line of bars: the platform may tilt), and the
+    Orthoglide with one prismatic actuator passive (it may slide along x): no κ, a reason."""
+    import json
+
+    from model.delta import DeltaDesign, delta_stiffness
+    from model.robot import RobotDescription, robot_stiffness
+
+    d = delta_preset().to_interchange()
+    d["geometry"]["bar_spacing"] = 0.0
+    res = delta_stiffness(DeltaDesign.model_validate(d))
+    assert not res.ok[0, 0] and "not held" in res.reason[0, 0] and np.isnan(res.kappa_r[0, 0])
+    path = __import__("pathlib").Path(__file__).resolve().parents[1] / "model" / "data" / "orthoglide-reference.json"
+    o = json.loads(path.read_text())
+    o["joints"][0].pop("actuation")
+    res = robot_stiffness(RobotDescription.model_validate(o))
+    assert not res.ok[0, 0] and "not held" in res.reason[0, 0]
+
+
+def test_a_point_mass_body_has_infinite_rotational_frequencies_not_a_crash():
+    """The platform as a point mass: its rotations carry no inertia, so its rotation modes go to
+    infinity and the others stay finite (no Cholesky of a singular M)."""
+    from model.delta import DeltaDesign, delta_frequencies
+
+    d = delta_preset().to_interchange()
+    d["bodies"]["platform"]["inertia_diag"] = [0.0, 0.0, 0.0]
+    f = delta_frequencies(DeltaDesign.model_validate(d), [[0, 0, 0.75]])
+    assert f.ok.all() and np.all(np.isfinite(f.frequencies_hz[0, 0, :6])) and f.frequencies_hz[0, 0, 0] > 10

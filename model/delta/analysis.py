@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cycle import cycle_profile, cycle_times
-from ..inertia import generalized_eigh
+from ..inertia import generalized_eigh, squared_frequencies
 from ..stiffness_indices import stiffness_indices
-from ..structure import describe_mechanism, frequencies_from_eigenvalues
+from ..structure import UNHELD_REASON, describe_mechanism, frequencies_from_eigenvalues, unheld
 from .design import DeltaDesign
 from .kinematics import inverse_kinematics
 from .structure import ELBOWS, PLATFORM, DeltaBatch, delta_structure
@@ -106,6 +106,9 @@ def delta_stiffness(designs, poses=None, *, cycle: int | None = None) -> DeltaSt
     reason[~reach] = "pose out of reach (an upper arm and its bars cannot close the loop)"
     if np.any(reach & ~finite):
         _mechanism_reasons(st, reach & ~finite, reason)
+    loose = ok & unheld(k)
+    reason = np.where(loose, UNHELD_REASON, reason).astype(object)
+    ok &= ~loose
     k = np.where(ok[..., None, None], k, np.nan)
     ind = stiffness_indices(k)
     return DeltaStiffnessResult(b.names, p, k, ind.kappa_t, ind.kappa_r, ind.lambda_min_k22, ind.lambda_min_k11,
@@ -141,7 +144,8 @@ def delta_frequencies(designs, poses=None, *, cycle: int | None = None, lumped: 
     m = np.broadcast_to(m, p.shape[:-1] + m.shape[-2:])
     ok = reach & np.all(np.isfinite(k), axis=(-1, -2))
     eye = np.eye(k.shape[-1])
-    lam, vec = generalized_eigh(np.where(ok[..., None, None], k, eye), np.where(ok[..., None, None], m, eye), modes)
+    kk, mm = np.where(ok[..., None, None], k, eye), np.where(ok[..., None, None], m, eye)
+    lam, vec = generalized_eigh(kk, mm, True) if modes else (squared_frequencies(kk, mm), None)
     freq = frequencies_from_eigenvalues(lam)
     reason = np.where(reach, np.where(ok, "", "singular stiffness (a mechanism)"),
                       "pose out of reach (an upper arm and its bars cannot close the loop)").astype(object)

@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cycle import cycle_profile, cycle_times
-from ..inertia import generalized_eigh
+from ..inertia import squared_frequencies
 from ..stiffness_indices import stiffness_indices
-from ..structure import describe_mechanism, frequencies_from_eigenvalues
+from ..structure import UNHELD_REASON, describe_mechanism, frequencies_from_eigenvalues, unheld
 from .compiled import CompiledRobot, compile_robot
 from .description import RobotDescription
 from .kinematics import inverse_kinematics
@@ -32,16 +32,17 @@ def as_compiled(robot) -> CompiledRobot:
     return compile_robot(robot if isinstance(robot, RobotDescription) else list(robot))
 
 
-def robot_cycle_poses(robot: CompiledRobot, n: int, rotation_ratio: float = 2.0) -> np.ndarray:
+def robot_cycle_poses(robot: CompiledRobot, n: int) -> np.ndarray:
     """The cycle relative to each design's reference pose: (nd, n, k); x = x_ref,
-    y = y_ref + y(t), z = z_ref − 0.025 w(t), and for 3T1R φ = φ_ref + ψ(t)/ρ."""
+    y = y_ref + y(t), z = z_ref − 0.025 w(t), and for 3T1R φ = φ_ref + ψ(t)/ρ (ρ the platform's
+    `cycle_rotation_ratio`)."""
     prof = cycle_profile(cycle_times(n))
     ref = robot.reference_pose[:, None, :]
     out = np.broadcast_to(ref, (ref.shape[0], n, ref.shape[-1])).copy()
     out[..., 1] += prof.y
     out[..., 2] -= 0.025 * prof.w
     if robot.spec.platform.motion == "3T1R":
-        out[..., 3] += prof.psi / rotation_ratio
+        out[..., 3] += prof.psi / robot.cycle_rotation_ratio[:, None]
     return out
 
 
@@ -101,6 +102,9 @@ def robot_stiffness(robot, poses=None, *, cycle: int | None = None) -> RobotStif
         keep = asm.indices(r.spec.platform.body)
         for idx in np.argwhere(ik.ok & ~finite):
             reason[tuple(idx)] = describe_mechanism(h[tuple(idx)], keep, asm.names, asm.sizes)
+    loose = ok & unheld(k)
+    reason = np.where(loose, UNHELD_REASON, reason).astype(object)
+    ok &= ~loose
     k = np.where(ok[..., None, None], k, np.nan)
     ind = stiffness_indices(k)
     idle = np.broadcast_to(idle, ok.shape + idle.shape[-1:]).sum(-1) if idle.shape[-1] else np.zeros(ok.shape, int)
@@ -133,7 +137,7 @@ def robot_frequencies(robot, poses=None, *, cycle: int | None = None, lumped: bo
     m = np.broadcast_to(m, p.shape[:-1] + m.shape[-2:])
     ok = ik.ok & np.all(np.isfinite(k), axis=(-1, -2))
     eye = np.eye(k.shape[-1])
-    lam, _ = generalized_eigh(np.where(ok[..., None, None], k, eye), np.where(ok[..., None, None], m, eye), False)
+    lam = squared_frequencies(np.where(ok[..., None, None], k, eye), np.where(ok[..., None, None], m, eye))
     freq = frequencies_from_eigenvalues(lam)
     reason = np.where(ik.ok, np.where(ok, "", "singular stiffness (a mechanism)"), ik.reason).astype(object)
     return RobotFrequencyResult(r.names, p, np.where(ok[..., None], freq, np.nan), names, ok, reason)

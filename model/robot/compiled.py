@@ -81,6 +81,8 @@ class CompiledRobot:
     tcp: np.ndarray
     reference_pose: np.ndarray
     sections: dict
+    home_rotation: np.ndarray = None
+    cycle_rotation_ratio: np.ndarray = None
 
     def __len__(self) -> int:
         return len(self.names)
@@ -97,8 +99,19 @@ def _values(descs, getter):
 
 
 def _structure_key(d: RobotDescription):
-    return ([(j.name, j.kind, j.parent, j.child, len(getattr(j, "members", []) or [])) for j in d.joints],
-            [b.name for b in d.bodies], d.platform.body, d.platform.motion)
+    """What a batch of descriptions must share: everything but the values of its numbers."""
+    def actuation(j):
+        a = getattr(j, "actuation", None)
+        if a is None:
+            return None
+        k = a.stiffness
+        return (a.held, None if k is None else (len(k) if isinstance(k, list) else 1))
+
+    joints = [(j.name, j.kind, j.parent, j.child, len(getattr(j, "members", []) or []), actuation(j),
+               getattr(j, "locked_hinges", None), getattr(j, "axis", 0) is None, getattr(j, "axis2", 0) is None)
+              for j in d.joints]
+    bodies = [(b.name, b.com is None, b.ref is None, b.axes is None) for b in d.bodies]
+    return joints, bodies, d.platform.body, d.platform.motion, len(d.reference_pose)
 
 
 def _joint_factors(j, get, nd) -> tuple[list[tuple[np.ndarray, int, float]], int, dict]:
@@ -176,8 +189,8 @@ def compile_robot(descs) -> CompiledRobot:
     key = _structure_key(first)
     for i, d in enumerate(descs[1:], 1):
         if _structure_key(d) != key:
-            raise ValueError(f"descriptions.{i}: a batch of descriptions must share one structure "
-                             "(the same bodies and joints)")
+            raise ValueError(f"descriptions.{i}: a batch of descriptions must share one structure (the same bodies, "
+                             "joints, actuations, locked hinges and given points; only the numbers may differ)")
     nd = len(descs)
     get = lambda getter: _values(descs, lambda d: getter(d))  # noqa: E731
     limbs = limbs_of(first)
@@ -219,7 +232,12 @@ def compile_robot(descs) -> CompiledRobot:
     tcp = get(lambda d: d.platform.tcp)
     ref = np.stack([np.array([float(evaluate(v, d.parameters)) for v in d.reference_pose]) for d in descs]) \
         if len({len(d.reference_pose) for d in descs}) == 1 else None
-    return CompiledRobot([d.name for d in descs], first, limbs, factors, n_vars, joints, bodies, tcp, ref, sections)
+    from .kinematics import rodrigues
+
+    home = rodrigues(get(lambda d: d.platform.home_orientation))
+    ratio = get(lambda d: d.platform.cycle_rotation_ratio)
+    return CompiledRobot([d.name for d in descs], first, limbs, factors, n_vars, joints, bodies, tcp, ref, sections,
+                         home, ratio)
 
 
 def _stack(props: list[SectionProperties]) -> SectionProperties:

@@ -139,9 +139,15 @@ Joint = Annotated[Union[PairJoint, MemberJoint, PiJoint, SPiJoint], Field(discri
 
 
 class PlatformSpec(_M):
+    """The platform: its body, motion type, TCP (home, F0); `home_orientation`: its orientation at
+    home as a rotation vector (rad; for 3T1R [0, 0, φ_home]), so that a pose's angles are absolute;
+    `cycle_rotation_ratio`: the test cycle turns a 3T1R platform by ψ(t)/ρ (MODEL.md §7)."""
+
     body: str
     motion: Literal["3T", "3T1R", "6"]
     tcp: Vec3
+    home_orientation: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    cycle_rotation_ratio: Value = 1.0
 
 
 class RobotDescription(_M):

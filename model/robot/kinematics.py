@@ -92,7 +92,8 @@ def _rz(phi):
     return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
 
 
-def _rodrigues(v):
+def rodrigues(v):
+    """The rotation (…, 3, 3) of rotation vectors v (…, 3) (rad)."""
     theta = np.linalg.norm(v, axis=-1)
     safe = np.where(theta > 0, theta, 1.0)
     e = v / safe[..., None]
@@ -100,16 +101,17 @@ def _rodrigues(v):
     return np.where((theta > 0)[..., None, None], rot, np.eye(3))
 
 
-def platform_target(motion: str, pose, tcp) -> tuple[np.ndarray, np.ndarray]:
-    """The platform's rigid motion from home for poses (…, k) of its motion type; tcp (…, 3) at
-    home: the TCP goes to the pose's x, y, z."""
+def platform_target(motion: str, pose, tcp, home=None) -> tuple[np.ndarray, np.ndarray]:
+    """The platform's rigid motion from home for poses (…, k) of its motion type (absolute
+    angles); tcp (…, 3) at home, home (…, 3, 3) its orientation at home (default: F0's): the TCP
+    goes to the pose's x, y, z and the platform turns from its home orientation to the pose's."""
     pose = np.asarray(pose, dtype=float)
     if motion == "3T":
         rot = np.broadcast_to(np.eye(3), pose.shape[:-1] + (3, 3))
-    elif motion == "3T1R":
-        rot = _rz(pose[..., 3])
     else:
-        rot = _rodrigues(pose[..., 3:6])
+        rot = _rz(pose[..., 3]) if motion == "3T1R" else rodrigues(pose[..., 3:6])
+        if home is not None:
+            rot = rot @ np.swapaxes(home, -1, -2)
     p = pose[..., :3] - np.einsum("...ij,...j->...i", rot, np.broadcast_to(tcp, pose.shape[:-1] + (3,)))
     return rot, p
 
@@ -122,7 +124,16 @@ def rotation_vector(rot) -> np.ndarray:
     c = 0.5 * (np.trace(rot, axis1=-2, axis2=-1) - 1)
     ang = np.arctan2(s, c)
     scale = np.where(s > 1e-15, ang / np.where(s > 1e-15, s, 1.0), 1.0)
-    return a * scale[..., None]
+    out = a * scale[..., None]
+    near_pi = c < -0.99  # the antisymmetric part vanishes at π: the axis from (R + I)/2 instead
+    if np.any(near_pi):
+        sym = 0.5 * (rot + np.swapaxes(rot, -1, -2)) + np.eye(3)
+        col = np.argmax(np.diagonal(sym, axis1=-2, axis2=-1), axis=-1)
+        axis = np.take_along_axis(sym, col[..., None, None], axis=-1)[..., 0]
+        axis = axis / np.maximum(np.linalg.norm(axis, axis=-1, keepdims=True), 1e-300)
+        axis = np.where((np.sum(axis * a, -1, keepdims=True) < 0), -axis, axis)  # the sense of sin
+        out = np.where(near_pi[..., None], axis * ang[..., None], out)
+    return out
 
 
 def _jacobian(chain: Chain, factors, n_vars: int, tcp_now) -> np.ndarray:
@@ -151,7 +162,8 @@ def inverse_kinematics(robot: CompiledRobot, pose, iterations: int = MAX_ITERATI
     pose = np.asarray(pose, dtype=float)
     extra = pose.ndim - 2
     tcp = robot.tcp.reshape(robot.tcp.shape[:1] + (1,) * extra + (3,))
-    rot_t, pos_t = platform_target(robot.spec.platform.motion, pose, tcp)
+    home = robot.home_rotation.reshape(robot.home_rotation.shape[:1] + (1,) * extra + (3, 3))
+    rot_t, pos_t = platform_target(robot.spec.platform.motion, pose, tcp, home)
     tcp_t = np.einsum("...ij,...j->...i", rot_t, np.broadcast_to(tcp, pos_t.shape)) + pos_t
     qs, oks, res = [], [], []
     for li, factors in enumerate(robot.factors):

@@ -48,7 +48,8 @@ def body_motions(robot: CompiledRobot, q: list[np.ndarray], pose) -> tuple[dict,
     pose = np.asarray(pose, dtype=float)
     ax = pose.ndim - 2  # batch axes after the design axis
     tcp = _col(robot.tcp, ax)
-    rot_p, pos_p = platform_target(robot.spec.platform.motion, pose, tcp)
+    home = robot.home_rotation.reshape(robot.home_rotation.shape[:1] + (1,) * ax + (3, 3))
+    rot_p, pos_p = platform_target(robot.spec.platform.motion, pose, tcp, home)
     motions = {GROUND: (np.broadcast_to(np.eye(3), rot_p.shape), np.zeros(pos_p.shape)),
                robot.spec.platform.body: (rot_p, pos_p)}
     twists = {}
@@ -141,10 +142,14 @@ def robot_structure(robot: CompiledRobot, q: list[np.ndarray], pose) -> Structur
             ref = _apply(*motions[gside], _col(ja.data["point"], ax))
             tw = twists[ji]  # (…, n_factors, 6) at the origin
             s = np.zeros(tw.shape[:-2] + (6, len(ja.variables)))
-            for k in range(ja.count):  # pair joints: one factor per variable, in order
+            for k in range(ja.count):  # pair joints: one factor per variable (reversed: last first)
+                v = k if ja.forward else ja.count - 1 - k
                 w = tw[..., k, :3]
-                s[..., :3, k] = w
-                s[..., 3:, k] = tw[..., k, 3:] + np.cross(w, ref)
+                s[..., :3, v] = w
+                s[..., 3:, v] = tw[..., k, 3:] + np.cross(w, ref)
+            if j.kind == "S":  # a ball's freedoms: rotations about the ground-side body's own axes
+                s = np.zeros(s.shape)  # (the Euler factors of its kinematics would degenerate at gimbal lock)
+                s[..., :3, :] = motions[gside][0]
             act = j.actuation
             held = act is not None and act.held and act.stiffness is None
             passive = np.broadcast_to(not held, s.shape[:-2] + (s.shape[-1],))

@@ -65,5 +65,7 @@ def smg_description(design: SMGDesign) -> RobotDescription:
     data = {"robot": "general", "name": design.name, "description": f"the SMG design {design.name!r} as data",
             "materials": {k: v.model_dump() for k, v in design.materials.items()},
             "bodies": bodies, "joints": joints,
-            "platform": {"body": "MP", "motion": "3T1R", "tcp": vec(pose[:3])}, "reference_pose": vec(pose)}
+            "platform": {"body": "MP", "motion": "3T1R", "tcp": vec(pose[:3]), "home_orientation": [0.0, 0.0, phi],
+                         "cycle_rotation_ratio": design.geometry.rotation_ratio},
+            "reference_pose": vec(pose)}
     return RobotDescription.model_validate(data)
