@@ -372,10 +372,19 @@ def condense(h: np.ndarray, keep: np.ndarray) -> np.ndarray:
             x = np.linalg.solve(kcc, kck)
             bad = None
         except np.linalg.LinAlgError:
-            # Some items are singular: find them (slow path, error case only), solve the rest.
-            bad = ~(np.linalg.cond(kcc) < 1e14)
-            kcc = np.where(bad[..., None, None], np.eye(cond.size), kcc)
-            x = np.linalg.solve(kcc, kck)
+            # Some items are singular: solve item by item (the error case only), so that whether an
+            # item is singular never depends on what else is in its batch.
+            shape = np.broadcast_shapes(kcc.shape[:-2], kck.shape[:-2])
+            a = np.broadcast_to(kcc, shape + kcc.shape[-2:]).reshape((-1,) + kcc.shape[-2:])
+            b = np.broadcast_to(kck, shape + kck.shape[-2:]).reshape((-1,) + kck.shape[-2:])
+            x = np.zeros(b.shape)
+            bad = np.zeros(len(a), dtype=bool)
+            for i in range(len(a)):
+                try:
+                    x[i] = np.linalg.solve(a[i], b[i])
+                except np.linalg.LinAlgError:
+                    bad[i] = True
+            x, bad = x.reshape(shape + kck.shape[-2:]), bad.reshape(shape)
     out = kkk - np.swapaxes(kck, -1, -2) @ x
     out = 0.5 * (out + np.swapaxes(out, -1, -2))
     if bad is not None:

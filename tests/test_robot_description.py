@@ -127,6 +127,15 @@ def _refused(data) -> str:
     (lambda d: d["joints"][0].update(point=["__import__('os').getcwd()", 0, 0]), "joints.0.point.0"),
     (lambda d: d["sections"].pop("leg"), "no section 'leg'"),
     (lambda d: d.update(platform={"body": "table", "motion": "3T", "tcp": [0, 0, 0]}), "platform.body"),
+    (lambda d: d["joints"][0].update(point=["atan2(L)", 0, 0]), "takes 2 argument"),
+    (lambda d: d["bodies"][0].update(mass="sqrt(-1)"), "bodies.0.mass: evaluates to nan"),
+    (lambda d: d["bodies"][0].update(mass=-1.0), "must not be negative"),
+    (lambda d: d["bodies"][0].pop("com"), "bodies.0.com: a body with mass needs"),
+    (lambda d: d["bodies"][0].update(axes=[[10, 0, 0], [0, 1, 0], [0, 0, 1]]), "orthonormal"),
+    (lambda d: d["joints"][1].update(axis=[0, 0, 0]), "joints.1.axis: a zero vector"),
+    (lambda d: d["joints"][2].update(n=[0, 0, 0]), "joints.2.n: a zero vector"),
+    (lambda d: d.update(reference_pose=[0.0, 0.0]), "reference_pose"),
+    (lambda d: d.update(reference_pose=[0.0, 0.0, "1e400"]), "reference_pose.2"),
 ])
 def test_bad_descriptions_are_refused_naming_the_field(mutate, words):
     d = json.loads(ORTHO.read_text())

@@ -53,8 +53,9 @@ def test_generic_ik_equals_the_smg_closed_form():
         q = ik.q[j][0]  # base angle, proximal Π, distal Π, wrist
         dth = np.angle(np.exp(1j * (theta[:, j, :] - home[j])))  # angle differences, wrapped
         assert np.max(np.abs(q[:, 0] - dth[:, 0])) < 1e-10
-        assert min(np.max(np.abs(q[:, 1] - s * dth[:, 1])) for s in (1, -1)) < 1e-10
-        assert min(np.max(np.abs(q[:, 2] - s * dth[:, 2])) for s in (1, -1)) < 1e-10
+        # a Π-joint's variable turns its long side about n = e_z × u, the opposite sense to θ_Jk
+        assert np.max(np.abs(q[:, 1] + dth[:, 1])) < 1e-10
+        assert np.max(np.abs(q[:, 2] + dth[:, 2])) < 1e-10
 
 
 def test_a_reference_pose_that_is_turned_and_another_rotation_ratio_are_kept():

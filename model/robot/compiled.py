@@ -149,8 +149,11 @@ def _joint_factors(j, get, nd) -> tuple[list[tuple[np.ndarray, int, float]], int
         if k == "S":
             eye = np.eye(3)
             return [(_rot_twist(np.tile(eye[i], (nd, 1)), r), i, 1.0) for i in range(3)], 3, data
-        e3 = _unit(np.cross(e, e2))  # F: the plane spanned by axis and axis2, rotation about its normal
-        return [(_trans_twist(e), 0, 1.0), (_trans_twist(e2), 1, 1.0), (_rot_twist(e3, r), 2, 1.0)], 3, data
+        # F (as model.screws.joint_screws): axis the plane's normal, axis2 one direction in the plane
+        n = _unit(e)
+        e1 = _unit(e2 - np.sum(e2 * n, -1, keepdims=True) * n)
+        return [(_trans_twist(e1), 0, 1.0), (_trans_twist(np.cross(n, e1)), 1, 1.0), (_rot_twist(n, r), 2, 1.0)], \
+            3, data
     c1 = get(lambda d, j=j: d.joints[j_index(d, j)].c1) if not isinstance(j, MemberJoint) else None
     c2 = get(lambda d, j=j: d.joints[j_index(d, j)].c2) if not isinstance(j, MemberJoint) else None
     if isinstance(j, MemberJoint):

@@ -191,11 +191,88 @@ class RobotDescription(_M):
             raise ValueError(f"platform.body: no body {self.platform.body!r}")
         self._sections_known()
         self._expressions_known(names)
+        self._values_valid()
         self._members_have_length()
         from .topology import limbs_of
 
         limbs_of(self)  # every body on one chain from the ground to the platform
         return self
+
+    def _values_valid(self) -> None:
+        """Every value finite once evaluated; masses and inertias not negative; axes not zero
+        (and a U's or an F's two axes not parallel); body axes orthonormal; a centre of mass for
+        every body with mass; a reference pose of the motion type's size."""
+        import numpy as np
+
+        from .expressions import evaluate
+
+        def num(v, where):
+            x = float(evaluate(v, self.parameters))
+            if not np.isfinite(x):
+                raise ValueError(f"{where}: evaluates to {x} (a finite number is needed)")
+            return x
+
+        def vec(v, where):
+            return np.array([num(x, f"{where}.{k}") for k, x in enumerate(v)])
+
+        def unit(v, where):
+            a = vec(v, where)
+            if np.linalg.norm(a) < 1e-12:
+                raise ValueError(f"{where}: a zero vector (an axis needs a direction)")
+            return a / np.linalg.norm(a)
+
+        for i, b in enumerate(self.bodies):
+            where = f"bodies.{i}"
+            mass = num(b.mass, f"{where}.mass")
+            inertia = vec(b.inertia_diag, f"{where}.inertia_diag")
+            if mass < 0 or np.any(inertia < 0):
+                raise ValueError(f"{where}: mass and principal inertias must not be negative")
+            if mass > 0 and b.com is None:
+                raise ValueError(f"{where}.com: a body with mass needs its centre of mass")
+            if b.com is not None:
+                vec(b.com, f"{where}.com")
+            if b.ref is not None:
+                vec(b.ref, f"{where}.ref")
+            if b.axes is not None:
+                ax = np.stack([vec(a, f"{where}.axes.{k}") for k, a in enumerate(b.axes)], -1)
+                if np.max(np.abs(ax.T @ ax - np.eye(3))) > 1e-9:
+                    raise ValueError(f"{where}.axes: the principal axes must be three orthonormal vectors")
+        for i, j in enumerate(self.joints):
+            where = f"joints.{i}"
+            if isinstance(j, PairJoint):
+                vec(j.point, f"{where}.point")
+                num(j.pitch, f"{where}.pitch")
+                if j.axis is not None:
+                    e = unit(j.axis, f"{where}.axis")
+                    if j.axis2 is not None:
+                        e2 = unit(j.axis2, f"{where}.axis2")
+                        if np.linalg.norm(np.cross(e, e2)) < 1e-9:
+                            raise ValueError(f"{where}.axis2: parallel to axis (the joint's two axes must differ)")
+            elif isinstance(j, MemberJoint):
+                vec(j.point, f"{where}.point")
+                vec(j.point2, f"{where}.point2")
+                unit(j.n, f"{where}.n")
+            else:
+                vec(j.c1, f"{where}.c1")
+                vec(j.c2, f"{where}.c2")
+                for key in ("n", "q") if isinstance(j, PiJoint) else ("t",):
+                    unit(getattr(j, key), f"{where}.{key}")
+                for k, m in enumerate(j.members):
+                    num(m.offset, f"{where}.members.{k}.offset")
+                    num(m.offset_n, f"{where}.members.{k}.offset_n")
+                if isinstance(j, SPiJoint):
+                    offsets = {num(m.offset, f"{where}.members.{k}.offset") for k, m in enumerate(j.members)}
+                    if len(offsets) < 2:
+                        raise ValueError(f"{where}.members: the bars must not all lie on one line (offsets differ)")
+        vec(self.platform.tcp, "platform.tcp")
+        vec(self.platform.home_orientation, "platform.home_orientation")
+        if num(self.platform.cycle_rotation_ratio, "platform.cycle_rotation_ratio") <= 0:
+            raise ValueError("platform.cycle_rotation_ratio: must be positive")
+        size = {"3T": 3, "3T1R": 4, "6": 6}[self.platform.motion]
+        if len(self.reference_pose) != size:
+            raise ValueError(f"reference_pose: a {self.platform.motion} platform's pose has {size} values, "
+                             f"got {len(self.reference_pose)}")
+        vec(self.reference_pose, "reference_pose")
 
     def _members_have_length(self) -> None:
         import numpy as np

@@ -20,6 +20,7 @@ __all__ = ["ExpressionError", "parse_expression", "evaluate", "FUNCTIONS"]
 
 FUNCTIONS = {"sin": np.sin, "cos": np.cos, "tan": np.tan, "sqrt": np.sqrt, "radians": np.radians,
              "degrees": np.degrees, "abs": np.abs, "atan2": np.arctan2, "asin": np.arcsin, "acos": np.arccos}
+ARITY = {name: 2 if name == "atan2" else 1 for name in FUNCTIONS}
 CONSTANTS = {"pi": math.pi}
 _BINARY = {ast.Add: np.add, ast.Sub: np.subtract, ast.Mult: np.multiply, ast.Div: np.divide, ast.Pow: np.power}
 MAX_LENGTH = 500
@@ -45,6 +46,8 @@ def _check(node, names: set[str]) -> None:
         return _check(node.operand, names)
     if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in FUNCTIONS \
             and not node.keywords:
+        if len(node.args) != ARITY[node.func.id] or any(isinstance(a, ast.Starred) for a in node.args):
+            raise ExpressionError(f"{node.func.id}() takes {ARITY[node.func.id]} argument(s)")
         for a in node.args:
             _check(a, names)
         return None
@@ -86,6 +89,10 @@ def _eval(node, params: dict):
 def evaluate(value, params: dict):
     """A number, or an expression string evaluated with `params` (name → float or array)."""
     if isinstance(value, str):
-        with np.errstate(all="ignore"):
-            return np.asarray(_eval(parse_expression(value, params), params), dtype=float)
+        tree = parse_expression(value, params)
+        try:
+            with np.errstate(all="ignore"):
+                return np.asarray(_eval(tree, params), dtype=float)
+        except (OverflowError, TypeError, ValueError) as e:
+            raise ExpressionError(f"cannot be evaluated ({e})") from None
     return np.asarray(value, dtype=float)
