@@ -45,3 +45,30 @@ def test_the_volume_converges_with_the_grid_and_shrinks_with_the_limits():
     assert abs(coarse - fine) < 0.025 * fine and 0.2 < fine < 1.0
     tight = delta_workspace_volume(d, DeltaLimits(bar_skew_max_deg=20.0), cells=48)[0]
     assert tight < coarse
+
+
+def test_a_described_delta_has_the_familys_workspace():
+    """The general description's workspace (Newton IK, the actuators' `range`) against the
+    family's closed form with the same arm limits: point by point, and the volume."""
+    from model.delta.kinematics import DeltaGeometryArrays
+    from model.delta.kinematics import inverse_kinematics as closed_form
+    from model.robot import RobotDescription
+    from model.robot.workspace import robot_reachable, robot_workspace_volume
+    from model.robots import as_description
+
+    d = delta_preset()
+    data = as_description(d).model_dump(mode="json", exclude_none=True)
+    g = DeltaGeometryArrays(*map(np.asarray, (0.2, 0.35, 0.8, 0.1, 0.05, 0.0)))
+    home = closed_form(g, np.array([0.0, 0.0, 0.75]))[0]
+    for k, j in enumerate(j for j in data["joints"] if j["name"].startswith("act")):
+        # the actuator turns about t_k: q = −(θ − θ_home), so θ in [−40°, 90°] is q in [θ_home − 90°, θ_home + 40°]
+        j["range"] = [[float(home[k] - np.radians(90)), float(home[k] + np.radians(40))]]
+    desc = RobotDescription.model_validate(data)
+    limits = DeltaLimits(-40.0, 90.0, 90.0)
+    rng = np.random.default_rng(5)
+    pts = np.column_stack([rng.uniform(-0.5, 0.5, 300), rng.uniform(-0.5, 0.5, 300), rng.uniform(0.3, 1.1, 300)])
+    ours, family = robot_reachable(desc, pts[None])[0], delta_reachable(d, pts[None], limits)[0]
+    assert np.array_equal(ours, family) and 0.2 < ours.mean() < 0.9
+    box = (np.array([-0.8, -0.8, 0.0]), np.array([0.8, 0.8, 1.3]))
+    v = robot_workspace_volume(desc, box, cells=20)[0]
+    assert abs(v - delta_workspace_volume(d, limits, cells=48)[0]) < 0.05 * v

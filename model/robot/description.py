@@ -68,6 +68,9 @@ class Actuation(_M):
 
 
 class PairJoint(_M):
+    """A kinematic pair (Table 3.1) at `point`; `range`: per freedom [lo, hi] of its variable (rad
+    or m, measured from home in the sense of its axis) for the workspace."""
+
     name: Annotated[str, Field(min_length=1, max_length=100)]
     kind: Literal["R", "P", "H", "C", "U", "S", "F"]
     parent: str
@@ -77,6 +80,8 @@ class PairJoint(_M):
     axis2: Vec3 | None = None
     pitch: Value = 0.0
     actuation: Actuation | None = None
+    range: Annotated[list[Annotated[list[Value], Field(min_length=2, max_length=2)]], Field(min_length=1,
+                                                                                          max_length=3)] | None = None
 
 
 class MemberOnJoint(_M):
@@ -107,7 +112,8 @@ class PiJoint(_M):
     """A Π-joint (MODEL.md §3): pivot centres c1 (parent), c2 (child), hinge axis n, short
     side q; each member at c1 + offset q + offset_n n → c2 + offset q + offset_n n, hinged
     about n at both ends; `locked_hinges`: the hinges an actuator holds (on the parent, the
-    child, none or all), rigid in the structure (the joint's freedom stays a limb variable)."""
+    child, none or all), rigid in the structure (the joint's freedom stays a limb variable);
+    `range`: [[lo, hi]] of its variable (rad, from home) for the workspace."""
 
     name: Annotated[str, Field(min_length=1, max_length=100)]
     kind: Literal["Pi"]
@@ -119,6 +125,8 @@ class PiJoint(_M):
     q: Vec3
     members: Annotated[list[MemberOnJoint], Field(min_length=1, max_length=16)]
     locked_hinges: Literal["none", "parent", "child", "all"] = "none"
+    range: Annotated[list[Annotated[list[Value], Field(min_length=2, max_length=2)]], Field(min_length=1,
+                                                                                          max_length=1)] | None = None
 
 
 class SPiJoint(_M):
@@ -239,6 +247,10 @@ class RobotDescription(_M):
                     raise ValueError(f"{where}.axes: the principal axes must be three orthonormal vectors")
         for i, j in enumerate(self.joints):
             where = f"joints.{i}"
+            if getattr(j, "range", None) is not None:
+                for k, (lo, hi) in enumerate(j.range):
+                    if not num(lo, f"{where}.range.{k}.0") < num(hi, f"{where}.range.{k}.1"):
+                        raise ValueError(f"{where}.range.{k}: the lower limit must be below the upper")
             if isinstance(j, PairJoint):
                 vec(j.point, f"{where}.point")
                 num(j.pitch, f"{where}.pitch")

@@ -5,8 +5,8 @@ For a platform pose (its motion type's coordinates: x, y, z for 3T; x, y, z, φ 
 x, y, z and a rotation vector for 6), every limb's variables q solve
 ``g_limb(q) = g_platform``.  Newton's method (Gauss–Newton on the pose error at the TCP,
 ``[θ; δ]``, with the limb's Jacobian of current twists) starts from the home configuration
-(q = 0), so the branch is the description's; a fixed budget of iterations (stopping early
-once every item has converged far below the tolerance), batched over
+(q = 0), so the branch is the one Newton reaches from home; a fixed budget of iterations (each
+item stops once converged far below the tolerance, so unreachable ones cost no others), batched over
 designs × poses; a pose whose loops do not close within the tolerance is unreachable, with
 the reason and the residual.  Lengths in m, angles in rad.
 """
@@ -67,15 +67,16 @@ class Chain:
     end_pos: np.ndarray
 
 
-def limb_chain(robot: CompiledRobot, limb: int, q: np.ndarray, batch_axes: int) -> Chain:
-    """Forward kinematics of one limb: q (nd, …, nv); `batch_axes` axes after the design axis."""
+def limb_chain(robot: CompiledRobot, limb: int, q: np.ndarray, batch_axes: int, rows=None) -> Chain:
+    """Forward kinematics of one limb: q (nd, …, nv) with `batch_axes` axes after the design
+    axis; or, with `rows` (m,) the design of each item, q (m, nv) for those items."""
     factors = robot.factors[limb]
     shape = q.shape[:-1]
     r = np.broadcast_to(np.eye(3), shape + (3, 3))
     p = np.zeros(shape + (3,))
     rots, poss, twists = [], [], []
     for f in factors:
-        tw = f.twist.reshape(f.twist.shape[:1] + (1,) * batch_axes + (6,))
+        tw = f.twist[rows] if rows is not None else f.twist.reshape(f.twist.shape[:1] + (1,) * batch_axes + (6,))
         twists.append(_adjoint(r, p, np.broadcast_to(tw, shape + (6,))))
         er, ep = exp_twist(np.broadcast_to(tw, shape + (6,)), f.coef * q[..., f.var])
         r, p = _compose(r, p, er, ep)
@@ -165,29 +166,39 @@ def inverse_kinematics(robot: CompiledRobot, pose, iterations: int = MAX_ITERATI
     home = robot.home_rotation.reshape(robot.home_rotation.shape[:1] + (1,) * extra + (3, 3))
     rot_t, pos_t = platform_target(robot.spec.platform.motion, pose, tcp, home)
     tcp_t = np.einsum("...ij,...j->...i", rot_t, np.broadcast_to(tcp, pos_t.shape)) + pos_t
+    batch = pose.shape[:-1]
+    rows = np.broadcast_to(np.arange(pose.shape[0]).reshape((-1,) + (1,) * extra), batch).ravel()
+    rot_t, tcp_t = rot_t.reshape(-1, 3, 3), tcp_t.reshape(-1, 3)
+    tcp_i = robot.tcp[rows]
     qs, oks, res = [], [], []
     for li, factors in enumerate(robot.factors):
         nv = robot.n_vars[li]
-        q = np.zeros(pose.shape[:-1] + (nv,))
+        q = np.zeros((len(rows), nv))
+        live = np.arange(len(rows))  # the items still iterating: converged ones stop
+
+        def error(items, q_items, li=li):
+            ch = limb_chain(robot, li, q_items, 0, rows[items])
+            now = np.einsum("...ij,...j->...i", ch.end_rot, tcp_i[items]) + ch.end_pos
+            rot_err = rotation_vector(rot_t[items] @ np.swapaxes(ch.end_rot, -1, -2))
+            return ch, now, np.concatenate([rot_err, tcp_t[items] - now], -1)
+
         for _ in range(iterations):
-            ch = limb_chain(robot, li, q, extra)
-            tcp_now = np.einsum("...ij,...j->...i", ch.end_rot, np.broadcast_to(tcp, ch.end_pos.shape)) + ch.end_pos
-            err = np.concatenate([rotation_vector(rot_t @ np.swapaxes(ch.end_rot, -1, -2)), tcp_t - tcp_now], -1)
-            if np.max(np.abs(err), initial=0.0) < 1e-3 * TOLERANCE:  # every item converged: stop early
+            if not len(live):
                 break
-            j = _jacobian(ch, factors, nv, tcp_now)
+            ch, now, err = error(live, q[live])
+            j = _jacobian(ch, factors, nv, now)
             jt = np.swapaxes(j, -1, -2)
             a = jt @ j
             mu = 1e-12 * (np.trace(a, axis1=-2, axis2=-1)[..., None, None] + 1e-30)
             step = np.linalg.solve(a + mu * np.eye(nv), (jt @ err[..., None]))[..., 0]
             norm = np.linalg.norm(step, axis=-1, keepdims=True)
-            q = q + step * np.minimum(1.0, 0.5 / np.maximum(norm, 1e-300))  # at most 0.5 per step
-            q = np.where(np.isfinite(q), q, 0.0)
-        ch = limb_chain(robot, li, q, extra)
-        tcp_now = np.einsum("...ij,...j->...i", ch.end_rot, np.broadcast_to(tcp, ch.end_pos.shape)) + ch.end_pos
-        err = np.concatenate([rotation_vector(rot_t @ np.swapaxes(ch.end_rot, -1, -2)), tcp_t - tcp_now], -1)
-        r = np.max(np.abs(err), axis=-1)
-        qs.append(q)
+            new = q[live] + step * np.minimum(1.0, 0.5 / np.maximum(norm, 1e-300))  # at most 0.5 per step
+            q[live] = np.where(np.isfinite(new), new, 0.0)
+            # an item whose error was already far below the tolerance has had its polishing step: done
+            live = live[np.max(np.abs(err), axis=-1) >= 1e-3 * TOLERANCE]
+        _, _, err = error(np.arange(len(rows)), q)
+        r = np.max(np.abs(err), axis=-1).reshape(batch)
+        qs.append(q.reshape(batch + (nv,)))
         oks.append(r < TOLERANCE)
         res.append(r)
     ok = np.all(np.stack(oks), axis=0)
