@@ -21,7 +21,7 @@ import numpy as np
 
 from ..members.properties import section_properties
 from ..members.sections import SectionProperties
-from .description import GROUND, MemberJoint, PairJoint, PiJoint, RobotDescription, SPiJoint
+from .description import MemberJoint, PairJoint, PiJoint, RobotDescription, SPiJoint
 from .expressions import evaluate
 from .topology import limbs_of
 
@@ -246,12 +246,3 @@ def compile_robot(descs) -> CompiledRobot:
 def _stack(props: list[SectionProperties]) -> SectionProperties:
     return SectionProperties(*(np.array([np.asarray(getattr(p, f), dtype=float) for p in props])
                                for f in ("ea", "gj", "ei_n", "ei_p", "mass_per_length")))
-
-
-def body_side(robot: CompiledRobot, ji: int) -> tuple[str, str]:
-    """(ground-side body, platform-side body) of joint ji."""
-    j = robot.spec.joints[ji]
-    return (j.parent, j.child) if robot.joints[ji].forward else (j.child, j.parent)
-
-
-GROUND_NAME = GROUND
