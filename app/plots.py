@@ -73,6 +73,20 @@ def _joint_components(a, which: str):
     return fig
 
 
+def efforts(t, tau, names):
+    """Actuator efforts along the cycle: t (n,), tau (n, n_actuators), their names."""
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for i, name in enumerate(names):
+        ax.plot(t, tau[:, i], label=name)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("actuator effort [N·m or N]")
+    ax.legend(ncol=3)
+    ax.grid(alpha=0.3)
+    ax.set_title("Actuator efforts along the cycle (rigid-body inverse dynamics, gravity included)")
+    fig.tight_layout()
+    return fig
+
+
 def _stiffness(a):
     s = a["stiffness"]
     fig, ax = plt.subplots(1, 2, figsize=(11, 4))

@@ -1,8 +1,9 @@
 """`smg analyze` for a Delta or a general robot description: the analyses along the test
 cycle (MODEL.md §7; without rotation for a translational platform), written to a folder.
 
-Files: `stiffness.png` (κ_t, κ_r), `frequencies.png` (the six lowest), `cycle.png` (the motion
-profile), `cycle.csv` (t, pose, joint variables, indices, frequencies) and `analysis.json`
+Files: `stiffness.png` (κ_t, κ_r), `frequencies.png` (the six lowest), `torques.png` (the
+actuators' efforts by rigid-body inverse dynamics, gravity included), `cycle.png` (the motion
+profile), `cycle.csv` (t, pose, joint variables, indices, frequencies, efforts) and `analysis.json`
 (summary and the same histories).  The numbers come from `model.robots`; this module only
 gathers and writes them, under temporary names renamed together at the end.
 """
@@ -16,7 +17,9 @@ import numpy as np
 
 from model.cycle import cycle_profile, cycle_times
 from model.fourier import MOTIONS, cycle_harmonics, resonance_check
-from model.robots import frequencies, stiffness
+from model.robot.analysis import as_compiled, robot_cycle_trajectory
+from model.robot.dynamics import robot_inverse_dynamics
+from model.robots import as_description, frequencies, stiffness
 
 from .analysis import _write_csv
 from .files import json_safe, temporary_name
@@ -44,8 +47,10 @@ def analyze_robot(design, samples: int = 101) -> dict:
     f = frequencies(design, cycle=samples)
     harm = cycle_harmonics()
     res = resonance_check(f.frequencies_hz[0, :, :N_FREQ], harm)
+    robot = as_compiled(as_description(design))
+    dyn = robot_inverse_dynamics(robot, *robot_cycle_trajectory(robot, samples))
     return {"t": t, "profile": cycle_profile(t), "stiffness": s, "frequencies": f, "harmonics": harm,
-            "resonance": res}
+            "resonance": res, "dynamics": dyn}
 
 
 def _summary(design, a: dict) -> dict:
@@ -64,6 +69,9 @@ def _summary(design, a: dict) -> dict:
            "resonance_at_lowest_frequency": {"harmonic": int(a["resonance"]["harmonic"][i_f, 0]),
                                              **{m: float(a["resonance"][m][i_f, 0]) for m in MOTIONS}},
            "unreachable": [str(r) for r in s.reason[0] if r][:5],
+           "peak_actuator_effort": dict(zip(a["dynamics"].actuators,
+                                            np.nanmax(np.abs(a["dynamics"].tau[0]), axis=0).tolist())),
+           "actuator_effort_units": "N·m for a revolute, N for a prismatic joint",
            "assumptions": "massless members for the frequencies; the platform's motion type decides whether the "
                           "cycle turns it (3T: no rotation)"}
     if design.robot == "delta":
@@ -83,10 +91,11 @@ def write_robot_analysis(design, out: Path, samples: int = 101) -> dict:
     keys = list(("x", "y", "z", "phi", "rx", "ry", "rz")[: s.poses.shape[-1]]) if s.poses.shape[-1] != 6 else \
         ["x", "y", "z", "rx", "ry", "rz"]
     jcols, jdata = _joint_variables(s)
+    dyn = a["dynamics"]
     cols = ["t", *keys, *jcols, "kappa_t", "kappa_r", "lambda_min_K22", "lambda_min_K11",
-            *[f"f{i + 1}_hz" for i in range(N_FREQ)]]
+            *[f"f{i + 1}_hz" for i in range(N_FREQ)], *[f"tau_{n}" for n in dyn.actuators]]
     data = [a["t"], *s.poses[0].T, *jdata, s.kappa_t[0], s.kappa_r[0], s.lambda_min_k22[0], s.lambda_min_k11[0],
-            *f.frequencies_hz[0, :, :N_FREQ].T]
+            *f.frequencies_hz[0, :, :N_FREQ].T, *dyn.tau[0].T]
     rows = np.column_stack(data)
     out.mkdir(parents=True, exist_ok=True)
     written = {}
@@ -98,8 +107,9 @@ def write_robot_analysis(design, out: Path, samples: int = 101) -> dict:
     _write_csv(stage("cycle.csv"), cols, rows)
     doc = {"summary": summary, "cycle": dict(zip(cols, rows.T.tolist()))}
     stage("analysis.json").write_text(json.dumps(json_safe(doc), indent=1), encoding="utf-8")
-    for name, fig in (("stiffness.png", plots._stiffness(a)), ("frequencies.png", plots._frequencies(a)),
-                      ("cycle.png", plots._cycle(a))):
+    figures = {"stiffness.png": plots._stiffness(a), "frequencies.png": plots._frequencies(a),
+               "torques.png": plots.efforts(a["t"], dyn.tau[0], dyn.actuators), "cycle.png": plots._cycle(a)}
+    for name, fig in figures.items():
         fig.savefig(stage(name), dpi=110, format="png")
         plots.close(fig)
     for name, tmp in written.items():

@@ -97,7 +97,9 @@ def test_smg_analyze_writes_the_cycle_analyses_of_a_delta_and_a_description(caps
         assert rc == 0, err
         summary = json.loads(text)
         assert {p.name for p in out.iterdir()} == {"analysis.json", "cycle.csv", "cycle.png", "frequencies.png",
-                                                   "stiffness.png"}
+                                                   "stiffness.png", "torques.png"}
+        efforts = summary["peak_actuator_effort"]
+        assert len(efforts) == 3 and all(v > 0 for v in efforts.values())
         rows = list(csv.DictReader((out / "cycle.csv").open()))
         assert len(rows) == 21 and summary["all_poses_ok"]
         kt = [float(r["kappa_t"]) for r in rows]

@@ -21,7 +21,7 @@ from .kinematics import inverse_kinematics
 from .posture import robot_structure
 
 __all__ = ["RobotStiffnessResult", "RobotFrequencyResult", "robot_stiffness", "robot_frequencies", "robot_poses",
-           "robot_cycle_poses", "as_compiled", "POSE_SIZE"]
+           "robot_cycle_poses", "robot_cycle_trajectory", "as_compiled", "POSE_SIZE"]
 
 POSE_SIZE = {"3T": 3, "3T1R": 4, "6": 6}
 
@@ -44,6 +44,20 @@ def robot_cycle_poses(robot: CompiledRobot, n: int) -> np.ndarray:
     if robot.spec.platform.motion == "3T1R":
         out[..., 3] += prof.psi / robot.cycle_rotation_ratio[:, None]
     return out
+
+
+def robot_cycle_trajectory(robot: CompiledRobot, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The cycle's poses of :func:`robot_cycle_poses` and their exact first and second time
+    derivatives: three (nd, n, k) arrays (m, rad; /s; /s²)."""
+    prof = cycle_profile(cycle_times(n))
+    x = robot_cycle_poses(robot, n)
+    xd, xdd = np.zeros_like(x), np.zeros_like(x)
+    xd[..., 1], xdd[..., 1] = prof.dy, prof.d2y
+    xd[..., 2], xdd[..., 2] = -0.025 * prof.dw, -0.025 * prof.d2w
+    if robot.spec.platform.motion == "3T1R":
+        rho = robot.cycle_rotation_ratio[:, None]
+        xd[..., 3], xdd[..., 3] = prof.dpsi / rho, prof.d2psi / rho
+    return x, xd, xdd
 
 
 def robot_poses(robot: CompiledRobot, poses=None, cycle: int | None = None) -> np.ndarray:
