@@ -102,3 +102,23 @@ def test_a_point_mass_body_has_infinite_rotational_frequencies_not_a_crash():
     d["bodies"]["platform"]["inertia_diag"] = [0.0, 0.0, 0.0]
     f = delta_frequencies(DeltaDesign.model_validate(d), [[0, 0, 0.75]])
     assert f.ok.all() and np.all(np.isfinite(f.frequencies_hz[0, 0, :6])) and f.frequencies_hz[0, 0, 0] > 10
+
+
+def test_the_deltas_fast_path_is_its_generic_structure():
+    """The family's closed-form limb condensation (bars as their axial springs) against the
+    structure layer's articulation of every bar, along the cycle and with a compliant actuator."""
+    from model.delta import DeltaDesign
+    from model.delta.analysis import delta_cycle_poses
+    from model.delta.fast import delta_cartesian_stiffness
+
+    for change in ({}, {"actuator": {"stiffness": 2.0e4}}):
+        d = delta_preset().to_interchange()
+        d.update(change)
+        d["geometry"]["tool_offset"] = 0.03
+        b = as_delta_batch(DeltaDesign.model_validate(d)).with_pose_axes(1)
+        p = delta_cycle_poses(np.array([0.02, -0.01, 0.78]), 25)[None]
+        theta, ok = inverse_kinematics(b.geometry, p)
+        assert ok.all()
+        k_fast, bad = delta_cartesian_stiffness(b, p, theta)
+        k_structure, _ = delta_structure(b, p, theta).cartesian_stiffness(PLATFORM)
+        assert not bad.any() and np.max(np.abs(k_fast - k_structure)) < 1e-12 * np.max(np.abs(k_structure))

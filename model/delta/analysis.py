@@ -17,6 +17,7 @@ from ..stiffness_indices import stiffness_indices
 from ..structure import UNHELD_REASON, describe_mechanism, frequencies_from_eigenvalues, unheld
 from .design import DeltaDesign
 from .kinematics import inverse_kinematics
+from .fast import delta_cartesian_stiffness
 from .structure import ELBOWS, PLATFORM, DeltaBatch, delta_structure
 
 __all__ = ["DeltaStiffnessResult", "DeltaFrequencyResult", "delta_stiffness", "delta_frequencies",
@@ -97,22 +98,22 @@ def delta_stiffness(designs, poses=None, *, cycle: int | None = None) -> DeltaSt
     bb = b.with_pose_axes(1)
     theta, reach = inverse_kinematics(bb.geometry, p)
     safe = np.where(reach[..., None], theta, 0.0)
-    st = delta_structure(bb, p, safe)
-    k, idle = st.cartesian_stiffness(PLATFORM)
+    k, _ = delta_cartesian_stiffness(bb, p, safe)  # the fast path (= the generic structure's, tested)
     k = np.broadcast_to(k, p.shape[:-1] + (6, 6))
     finite = np.all(np.isfinite(k), axis=(-1, -2))
     ok = reach & finite
     reason = np.full(ok.shape, "", dtype=object)
     reason[~reach] = "pose out of reach (an upper arm and its bars cannot close the loop)"
     if np.any(reach & ~finite):
-        _mechanism_reasons(st, reach & ~finite, reason)
+        _mechanism_reasons(delta_structure(bb, p, safe), reach & ~finite, reason)
+    idle = np.full(ok.shape, 6)  # each bar's spin about its own axis
     loose = ok & unheld(k)
     reason = np.where(loose, UNHELD_REASON, reason).astype(object)
     ok &= ~loose
     k = np.where(ok[..., None, None], k, np.nan)
     ind = stiffness_indices(k)
     return DeltaStiffnessResult(b.names, p, k, ind.kappa_t, ind.kappa_r, ind.lambda_min_k22, ind.lambda_min_k11,
-                                np.where(ok[..., None], theta, np.nan), np.sum(idle, axis=-1), ok, reason)
+                                np.where(ok[..., None], theta, np.nan), idle, ok, reason)
 
 
 @dataclass(frozen=True)
