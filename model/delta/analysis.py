@@ -16,8 +16,8 @@ from ..inertia import generalized_eigh, squared_frequencies
 from ..stiffness_indices import stiffness_indices
 from ..structure import UNHELD_REASON, describe_mechanism, frequencies_from_eigenvalues, unheld
 from .design import DeltaDesign
-from .kinematics import inverse_kinematics
 from .fast import delta_cartesian_stiffness
+from .kinematics import inverse_kinematics
 from .structure import ELBOWS, PLATFORM, DeltaBatch, delta_structure
 
 __all__ = ["DeltaStiffnessResult", "DeltaFrequencyResult", "delta_stiffness", "delta_frequencies",
