@@ -53,8 +53,9 @@ def eigvalsh3_min(a) -> np.ndarray:
         r = np.where(p > 0, det / (2 * p**3), 0.0)
     phi = np.arccos(np.clip(r, -1.0, 1.0)) / 3
     out = q + 2 * p * np.cos(phi + 2 * np.pi / 3)
-    near = (r > 1 - NEAR_DOUBLE) & np.all(np.isfinite(a), axis=(-1, -2))
+    near = r > 1 - NEAR_DOUBLE  # (NaN items compare False)
     if np.any(near):
+        near &= np.all(np.isfinite(a), axis=(-1, -2))
         out = np.array(out)
         out[near] = np.linalg.eigvalsh(a[near])[..., 0]
     return out
