@@ -128,7 +128,9 @@ class _Gate:
 
         async def secured(message):
             if message["type"] == "http.response.start":
-                extra = [(b"x-content-type-options", b"nosniff"), (b"x-frame-options", b"DENY")]
+                have = {k.lower() for k, _ in message.get("headers", [])}
+                extra = [(k, v) for k, v in ((b"x-content-type-options", b"nosniff"), (b"x-frame-options", b"DENY"))
+                         if k not in have]
                 message = {**message, "headers": list(message.get("headers", [])) + extra}
             await send(message)
 
