@@ -128,7 +128,17 @@ def test_same_seed_same_front_and_natural_units():
                                    row["w_II"], row["a_II"]])
     r = evaluate_stiffness(d)
     assert row["kappa_t"] > 0 and np.isclose(row["kappa_t"], r.kappa_t[0, 0], rtol=1e-9)
-    assert np.isclose(row["sii"], 0.5 * (row["kappa_t"] / 110544.80163314268 + row["kappa_r"] / 2360.326), rtol=1e-4)
+
+    def kappas(k):  # MODEL.md §5 from the 6×6 at P: κ_t, κ_r
+        k11, k12, k22 = k[:3, :3], k[:3, 3:], k[3:, 3:]
+        return (np.sqrt(np.linalg.eigvalsh(k12.T @ k12 + k22 @ k22)[0]),
+                np.sqrt(np.linalg.eigvalsh(k11 @ k11 + k12 @ k12.T)[0]))
+
+    kt, kr = kappas(r.K[0, 0])
+    assert np.isclose(row["kappa_t"], kt, rtol=1e-9) and np.isclose(row["kappa_r"], kr, rtol=1e-9)
+    # (5.11): SII against the run's base design, here the reference design at its reference pose
+    kt0, kr0 = kappas(evaluate_stiffness(preset()).K[0, 0])
+    assert np.isclose(row["sii"], 0.5 * (kt / kt0 + kr / kr0), rtol=1e-9)
     assert set(a.history[0]) >= {"generation", "evaluations", "hypervolume", "non_dominated", "best"}
 
 

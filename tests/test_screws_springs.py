@@ -93,14 +93,14 @@ def test_beam_matches_cantilever_closed_form():
     """Clamped at i, the tip compliance is the textbook one (L/EA, L/GJ, L³/3EI, L²/2EI, L/EI)."""
     k = beam_stiffness_local(L, EA, GJ, EIY, EIZ)
     c = np.linalg.inv(k[6:, 6:])  # end j, [θ; δ]
-    assert np.isclose(c[3, 3], L / EA)
-    assert np.isclose(c[0, 0], L / GJ)
-    assert np.isclose(c[4, 4], L**3 / (3 * EIZ))  # δy under Fy bends about z
-    assert np.isclose(c[5, 5], L**3 / (3 * EIY))
-    assert np.isclose(c[2, 2], L / EIZ)
-    assert np.isclose(c[1, 1], L / EIY)
-    assert np.isclose(c[2, 4], L**2 / (2 * EIZ))  # θz under Fy
-    assert np.isclose(c[1, 5], -(L**2) / (2 * EIY))  # θy under Fz
+    assert np.isclose(c[3, 3], L / EA, rtol=1e-10, atol=0)
+    assert np.isclose(c[0, 0], L / GJ, rtol=1e-10, atol=0)
+    assert np.isclose(c[4, 4], L**3 / (3 * EIZ), rtol=1e-10, atol=0)  # δy under Fy bends about z
+    assert np.isclose(c[5, 5], L**3 / (3 * EIY), rtol=1e-10, atol=0)
+    assert np.isclose(c[2, 2], L / EIZ, rtol=1e-10, atol=0)
+    assert np.isclose(c[1, 1], L / EIY, rtol=1e-10, atol=0)
+    assert np.isclose(c[2, 4], L**2 / (2 * EIZ), rtol=1e-10, atol=0)  # θz under Fy
+    assert np.isclose(c[1, 5], -(L**2) / (2 * EIY), rtol=1e-10, atol=0)  # θy under Fz
 
 
 def test_beam_has_exactly_six_rigid_modes():

@@ -3,9 +3,10 @@
 The volume of platform positions P at φ = 0 that both limbs reach within the joint
 limits below.  The limits (`WorkspaceLimits`, defaults in `model/data/workspace.json`)
 bound, in each limb's plane, the elbow angle D = θJ2 − θJ3 between the proximal and distal
-links (equivalently the distance d from O_J1 to the wrist point A_J:
-``d² = l2² + l3² + 2 l2 l3 cos D``) and the elevation β of the line O_J1 → A_J below the
-horizontal (positive downward, as θ); θJ1 turns freely.  So each limb's wrist points form
+links (equivalently the distance d from O_J1 to the distal pivot O_J3:
+``d² = l2² + l3² + 2 l2 l3 cos D``) and the elevation β of the line O_J1 → O_J3 below the
+horizontal (positive downward, as θ); θJ1 turns freely.  (O_J3 is the wrist point A_J for
+limb I; limb II's A_II lies w_II further along u_II.)  So each limb's wrist points form
 an annular sector in its plane, and at each height:
 
 * limb J's wrist points at height v below O_J1 lie at a horizontal distance
