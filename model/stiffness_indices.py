@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["StiffnessIndices", "stiffness_indices", "stiffness_improvement_index", "eigvalsh3_min"]
+__all__ = ["StiffnessIndices", "stiffness_indices", "stiffness_improvement_index", "eigvalsh3_min",
+           "CartesianStiffnessResult"]
 
 
 @dataclass(frozen=True)
@@ -34,6 +35,22 @@ class StiffnessIndices:
 #: Smith's formula loses accuracy as the two smallest eigenvalues meet (r → 1: the error in
 #: φ grows like eps/sqrt(1 − r)); below this margin those items are solved by LAPACK instead
 NEAR_DOUBLE = 1e-6
+
+
+@dataclass(frozen=True)
+class CartesianStiffnessResult:
+    """What every robot family's stiffness evaluation returns first, leading axes (n_designs,
+    n_poses): design names, poses, the 6×6 K at the TCP (SAD [θ; δ] → wrench [n; f] in F0) and
+    its indices κ_t (N), κ_r (N·m), λ_min(K22) (N/m), λ_min(K11) (N·m/rad); each family adds its
+    joint variables and then `ok` and `reason`."""
+
+    names: list[str]
+    poses: np.ndarray
+    K: np.ndarray
+    kappa_t: np.ndarray
+    kappa_r: np.ndarray
+    lambda_min_k22: np.ndarray
+    lambda_min_k11: np.ndarray
 
 
 def eigvalsh3_min(a) -> np.ndarray:

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..cycle import cycle_profile, cycle_times
 from ..inertia import generalized_eigh, squared_frequencies
-from ..stiffness_indices import stiffness_indices
+from ..stiffness_indices import CartesianStiffnessResult, stiffness_indices
 from ..structure import UNHELD_REASON, describe_mechanism, frequencies_from_eigenvalues, unheld
 from .design import DeltaDesign
 from .fast import delta_cartesian_stiffness
@@ -62,19 +62,12 @@ def delta_poses(b: DeltaBatch, poses=None, cycle: int | None = None) -> np.ndarr
 
 
 @dataclass(frozen=True)
-class DeltaStiffnessResult:
+class DeltaStiffnessResult(CartesianStiffnessResult):
     """Leading axes (n_designs, n_poses): poses (…, 3) m; K (…, 6, 6) SAD [θ; δ_P] → wrench
     [n_P; f] in F0 at the TCP; kappa_t (N), kappa_r (N·m), lambda_min_k22 (N/m),
     lambda_min_k11 (N·m/rad); theta (…, 3) upper-arm angles (rad, from the horizontal,
     positive down); idle (…) idle freedoms left out (two per bar pair: six); ok, reason."""
 
-    names: list[str]
-    poses: np.ndarray
-    K: np.ndarray
-    kappa_t: np.ndarray
-    kappa_r: np.ndarray
-    lambda_min_k22: np.ndarray
-    lambda_min_k11: np.ndarray
     theta: np.ndarray
     idle: np.ndarray
     ok: np.ndarray

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..cycle import cycle_profile, cycle_times
 from ..inertia import squared_frequencies
-from ..stiffness_indices import stiffness_indices
+from ..stiffness_indices import CartesianStiffnessResult, stiffness_indices
 from ..structure import UNHELD_REASON, describe_mechanism, frequencies_from_eigenvalues, unheld
 from .compiled import CompiledRobot, compile_robot
 from .description import RobotDescription
@@ -81,17 +81,10 @@ def robot_poses(robot: CompiledRobot, poses=None, cycle: int | None = None) -> n
 
 
 @dataclass(frozen=True)
-class RobotStiffnessResult:
+class RobotStiffnessResult(CartesianStiffnessResult):
     """Leading axes (n_designs, n_poses): poses, K (…, 6, 6) at the TCP, indices, q per limb,
     idle freedoms left out, ok, reason (as the families' results)."""
 
-    names: list[str]
-    poses: np.ndarray
-    K: np.ndarray
-    kappa_t: np.ndarray
-    kappa_r: np.ndarray
-    lambda_min_k22: np.ndarray
-    lambda_min_k11: np.ndarray
     q: list
     idle: np.ndarray
     ok: np.ndarray

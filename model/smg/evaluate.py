@@ -15,7 +15,7 @@ import numpy as np
 
 from ..cycle import cycle_poses
 from ..members.pi_joint import FLATTENED_TOL
-from ..stiffness_indices import stiffness_indices
+from ..stiffness_indices import CartesianStiffnessResult, stiffness_indices
 from .batch import JOINTS, LIMBS, DesignBatch
 from .design import SMGDesign
 from .kinematics import inverse_kinematics, parallel_singularity_margin
@@ -36,7 +36,7 @@ FOURIER_MIN_POSES = 16
 
 
 @dataclass(frozen=True)
-class StiffnessResult:
+class StiffnessResult(CartesianStiffnessResult):
     """Evaluator output; leading axes (n_designs, n_poses).
 
     poses (…, 4): x, y, z (m), φ (rad) of P.  K (…, 6, 6): SAD [θ; δ_P] → wrench
@@ -48,13 +48,6 @@ class StiffnessResult:
     Entries that are not ok hold NaN, always with a reason.
     """
 
-    names: list[str]
-    poses: np.ndarray
-    K: np.ndarray
-    kappa_t: np.ndarray
-    kappa_r: np.ndarray
-    lambda_min_k22: np.ndarray
-    lambda_min_k11: np.ndarray
     theta: np.ndarray
     shear_deg: np.ndarray
     singularity_margin_deg: np.ndarray
