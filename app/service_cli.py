@@ -139,8 +139,9 @@ def client_request(server: str, method: str, path: str, body=None, token: str | 
         payload = e.read()
         try:
             return e.code, json.loads(payload)
-        except json.JSONDecodeError:
-            return e.code, {"error": {"message": payload.decode(errors="replace")}}
+        except (json.JSONDecodeError, UnicodeDecodeError):
+            return e.code, {"error": {"message": f"a non-JSON answer ({len(payload)} bytes): is {server} an "
+                                                 "smg-design service?"}}
     except urllib.error.URLError as e:
         raise ConnectionError(f"cannot reach {server}: {e.reason}") from None
 

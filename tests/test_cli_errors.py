@@ -269,3 +269,29 @@ def test_no_traceback_from_the_process(files, tmp_path):
         lines = r.stderr.strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith("error: ") and name in lines[0], r.stderr
     assert not (tmp_path / "marker").exists()
+
+
+def test_an_error_page_that_is_not_json_is_named_as_such(capsys):
+    """A --server that answers with an HTML error page (another web server): one line saying so."""
+    import http.server
+    import threading
+
+    class Page(http.server.BaseHTTPRequestHandler):
+        def do_GET(self):  # noqa: N802 - the handler's API
+            body = b"<!DOCTYPE html>\n<html><body>Not Found</body></html>\n" * 5
+            self.send_response(404)
+            self.send_header("Content-Type", "text/html")
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+            self.wfile.write(body)
+
+        def log_message(self, *args):
+            pass
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Page)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        url = f"http://127.0.0.1:{server.server_address[1]}"
+        one_error(capsys, ["status", "r1", "--server", url], "404", "non-JSON answer")
+    finally:
+        server.shutdown()
