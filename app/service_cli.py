@@ -29,6 +29,7 @@ def _worker_main(settings, lease_seconds, parent_pid):  # a worker process
     from .worker import worker_loop
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    logging.getLogger("alembic").setLevel(logging.WARNING)
     worker_loop(settings.db_url, lease_seconds, max_attempts=settings.max_attempts, parent_pid=parent_pid,
                 memory_mb=settings.worker_memory_mb, dask_scheduler=settings.dask_scheduler)
 
@@ -56,6 +57,7 @@ def serve(db_url: str | None, workers: int, host: str, port: int, lease_seconds:
     from .storage import StorageUnavailable, open_store
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
+    logging.getLogger("alembic").setLevel(logging.WARNING)  # the schema check is not news
     try:
         settings = Settings.from_env(db_url)
         store = open_store(settings.db_url)  # creates / upgrades the schema once, before the workers start
