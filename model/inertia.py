@@ -6,11 +6,29 @@ Generic: any body, any robot.  A body's kinetic energy ``T = ½ u̇ᵀ M u̇`` w
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .screws import transfer
 
-__all__ = ["rigid_body_inertia", "point_mass_inertia", "generalized_eigh", "frame_inertia"]
+__all__ = ["rigid_body_inertia", "point_mass_inertia", "generalized_eigh", "frame_inertia", "squared_frequencies",
+           "FrequencyResult"]
+
+
+@dataclass(frozen=True)
+class FrequencyResult:
+    """Natural frequencies of designs at poses, leading axes (n_designs, n_poses):
+    frequencies_hz (…, n) lowest first, in the family's elastodynamic coordinates; modes
+    (…, n, n) M-normalised columns, or None; ok, reason as in the stiffness evaluators (NaN
+    where not ok)."""
+
+    names: list[str]
+    poses: np.ndarray
+    frequencies_hz: np.ndarray
+    modes: np.ndarray | None
+    ok: np.ndarray
+    reason: np.ndarray
 
 
 def rigid_body_inertia(mass, com, inertia, ref) -> np.ndarray:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cycle import cycle_profile, cycle_times
-from ..inertia import generalized_eigh, squared_frequencies
+from ..inertia import FrequencyResult, generalized_eigh, squared_frequencies
 from ..stiffness_indices import CartesianStiffnessResult, stiffness_indices
 from ..structure import UNHELD_REASON, describe_mechanism, frequencies_from_eigenvalues, unheld
 from .design import DeltaDesign
@@ -20,7 +20,7 @@ from .fast import delta_cartesian_stiffness
 from .kinematics import inverse_kinematics
 from .structure import ELBOWS, PLATFORM, DeltaBatch, delta_structure
 
-__all__ = ["DeltaStiffnessResult", "DeltaFrequencyResult", "delta_stiffness", "delta_frequencies",
+__all__ = ["DeltaStiffnessResult", "delta_stiffness", "delta_frequencies",
            "delta_cycle_poses", "delta_moving_mass", "as_delta_batch", "delta_poses"]
 
 
@@ -109,24 +109,11 @@ def delta_stiffness(designs, poses=None, *, cycle: int | None = None) -> DeltaSt
                                 np.where(ok[..., None], theta, np.nan), idle, ok, reason)
 
 
-@dataclass(frozen=True)
-class DeltaFrequencyResult:
-    """frequencies_hz (n_designs, n_poses, 24), lowest first, in the coordinates of the
-    three elbow bodies (SAD at E_k) and the platform (at P); modes (…, 24, 24) M-normalised
-    columns or None; ok, reason as in the stiffness result."""
-
-    names: list[str]
-    poses: np.ndarray
-    frequencies_hz: np.ndarray
-    modes: np.ndarray | None
-    ok: np.ndarray
-    reason: np.ndarray
-
-
 def delta_frequencies(designs, poses=None, *, cycle: int | None = None, lumped: bool = False,
-                      modes: bool = False) -> DeltaFrequencyResult:
+                      modes: bool = False) -> FrequencyResult:
     """Natural frequencies ``K v = ω² M v`` (massless members, or half of each member's mass
-    lumped at each end with `lumped`), in Hz, at poses (see `delta_poses`)."""
+    lumped at each end with `lumped`), in Hz, at poses (see `delta_poses`): 24 per pose, in
+    the coordinates of the three elbow bodies (SAD at E_k) and the platform (at P)."""
     b = as_delta_batch(designs)
     p = delta_poses(b, poses, cycle)
     bb = b.with_pose_axes(1)
@@ -143,7 +130,7 @@ def delta_frequencies(designs, poses=None, *, cycle: int | None = None, lumped: 
     freq = frequencies_from_eigenvalues(lam)
     reason = np.where(reach, np.where(ok, "", "singular stiffness (a mechanism)"),
                       "pose out of reach (an upper arm and its bars cannot close the loop)").astype(object)
-    return DeltaFrequencyResult(b.names, p, np.where(ok[..., None], freq, np.nan),
+    return FrequencyResult(b.names, p, np.where(ok[..., None], freq, np.nan),
                                 None if vec is None else np.where(ok[..., None, None], vec, np.nan), ok, reason)
 
 

@@ -14,12 +14,10 @@ The natural frequencies solve ``K v = ω² M v``; reported in Hz, lowest first.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from ..assembly import Assembly
-from ..inertia import generalized_eigh, point_mass_inertia, rigid_body_inertia
+from ..inertia import FrequencyResult, generalized_eigh, point_mass_inertia, rigid_body_inertia
 from .evaluate import Postures, pi_joints_at, postures
 from .kinematics import E_Z, limb_points
 from .stiffness import limb_rotation, pi_joints_in_f0, robot_assembly
@@ -97,20 +95,6 @@ def _lump_members(asm: Assembly, sub, pts) -> None:
                 ref = asm.bodies[body].ref
                 m6 = point_mass_inertia(half[:, None, :], centre[..., j, None, :] + off, ref[..., None, :])
                 asm.add_inertia(asm.bodies[body], m6.sum(axis=-3))
-
-
-@dataclass(frozen=True)
-class FrequencyResult:
-    """frequencies_hz (n_designs, n_poses, 20), lowest first; modes (…, 20, 20) columns
-    M-normalised (in the 20 coordinates, see the module doc), or None; ok and reason as
-    in the stiffness evaluator (NaN where not ok)."""
-
-    names: list[str]
-    poses: np.ndarray
-    frequencies_hz: np.ndarray
-    modes: np.ndarray | None
-    ok: np.ndarray
-    reason: np.ndarray
 
 
 def natural_frequencies(designs, poses=None, *, cycle: int | None = None, lumped: bool = False,
