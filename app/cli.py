@@ -5,6 +5,7 @@
     smg laminate 0,90,90,0 [--material ltm25] [--json]
     smg frequencies DESIGN.json --pose x,y,z,phi [--lumped] [--json]
     smg analyze DESIGN.json --out DIR [--samples N] [--json]
+    smg draw DESIGN.json [--pose x,y,z[,phi]] --out robot.svg|robot.png
     smg optimize SPEC.json|--thesis --out DIR [--population N] [--generations N] [--seed N] [--dask-scheduler A]
     smg optimize --resume DIR/checkpoint.json --out DIR
     smg serve [--db URL] [--workers N] [--port P] [--lease-seconds S]   (settings: SMG_… variables)
@@ -649,6 +650,17 @@ def cmd_stiffness(args) -> int:
     return 0
 
 
+def cmd_draw(args) -> int:
+    from .draw_cli import draw
+
+    design = load_any_design(args.design)
+    pose = _robot_pose(args.pose, design) if args.pose is not None else None
+    try:
+        return draw(design, pose, args.out)
+    except ValueError as e:  # a pose out of reach, an output file that cannot be written
+        raise CliError(str(e)) from None
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, status 2
         raise CliError(message)
@@ -679,6 +691,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f"instants along the cycle (default 101, at most {MAX_ANALYSIS_SAMPLES})")
     an.add_argument("--json", action="store_true", help="print the summary as JSON")
     an.set_defaults(func=cmd_analyze)
+    dr = sub.add_parser("draw", help="a to-scale drawing of one design at a pose: top and side views")
+    dr.add_argument("design", help="design JSON (any robot) or preset name")
+    dr.add_argument("--pose", metavar="x,y,z[,phi]", help="pose of the TCP (m, rad; default the reference pose)")
+    dr.add_argument("--out", required=True, help="the file to write: .svg or .png")
+    dr.set_defaults(func=cmd_draw)
     op = sub.add_parser("optimize", help="NSGA-II over the design space: Pareto front, history, plot")
     op.add_argument("spec", nargs="?", help="run spec JSON (see optimizer.run_spec_schema)")
     op.add_argument("--thesis", action="store_true", help="the thesis's run (population 100, 1000 generations)")

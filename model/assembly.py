@@ -229,7 +229,12 @@ class Assembly:
             for g1, l1 in runs:
                 for g2, l2 in runs:
                     h[..., g1, g2] += local[..., l1, l2]
-        for g, passive in lock_items:  # locked freedoms: decoupled, unit diagonal
+        return self.apply_locks(h) if locks else h
+
+    def apply_locks(self, h: np.ndarray) -> np.ndarray:
+        """Locked freedoms decoupled with a unit diagonal, in place: h (..., n, n) (see the module doc)."""
+        off = self.offsets()
+        for g, passive in self._locks.items():
             i = slice(off[g], off[g] + self.sizes[g])
             keep = passive.astype(float)
             h[..., i, :] *= keep[..., :, None]

@@ -34,6 +34,7 @@ import numpy as np
 
 from .assembly import Assembly, condense
 from .inertia import rigid_body_inertia
+from .kernels import kernels_enabled
 from .screws import joint_screws
 
 __all__ = ["MemberEnd", "FlexibleMember", "RigidBody", "GroundedSpring", "Structure", "articulate",
@@ -122,10 +123,8 @@ class Structure:
                 return b
         raise KeyError(name)
 
-    def assembly(self, lumped: bool = False) -> tuple[Assembly, np.ndarray]:
-        """The engine assembly with every member articulated; and the idle-freedom count
-        per member (..., n_members)."""
-        asm = Assembly()
+    def _bodies(self, asm: Assembly) -> dict:
+        """The bodies' coordinate groups in `asm`: {name: model.assembly.Body}, the ground's too."""
         bodies = {GROUND: asm.ground()}
         for b in self.bodies:
             if b.joint is None:
@@ -134,17 +133,10 @@ class Structure:
                 parent, *how = b.joint
                 s = how[0] if len(how) == 1 else joint_screws(*how)
                 bodies[b.name] = asm.jointed_body(b.name, bodies[parent], b.ref, s, b.passive)
-        idle = []
-        for m in self.members:
-            k_art, n_idle = articulate(m)
-            asm.add_spring(k_art, asm.attach(bodies[m.end_i.body], m.end_i.point),
-                           asm.attach(bodies[m.end_j.body], m.end_j.point))
-            idle.append(n_idle)
-        for sp in self.springs:
-            if sp.other is None:
-                asm.add_spring(sp.k, asm.attach(bodies[sp.body], sp.point))
-            else:
-                asm.add_spring(sp.k, asm.attach(bodies[sp.body], sp.point), asm.attach(bodies[sp.other], sp.point))
+        return bodies
+
+    def _inertias(self, asm: Assembly, bodies: dict, lumped: bool) -> None:
+        """Every body's inertia into `asm` (and with `lumped` half of each member's mass at each end)."""
         for b in self.bodies:
             if np.any(np.asarray(b.mass) > 0) or (b.inertia is not None and np.any(np.asarray(b.inertia) != 0)):
                 com = b.ref if b.com is None else b.com
@@ -157,12 +149,95 @@ class Structure:
                         body = bodies[end.body]
                         z = np.zeros(np.shape(end.point)[:-1] + (3, 3))
                         asm.add_inertia(body, rigid_body_inertia(0.5 * np.asarray(m.mass), end.point, z, body.ref))
+
+    def assembly(self, lumped: bool = False) -> tuple[Assembly, np.ndarray]:
+        """The engine assembly with every member articulated; and the idle-freedom count
+        per member (..., n_members)."""
+        asm = Assembly()
+        bodies = self._bodies(asm)
+        idle = []
+        for m in self.members:
+            k_art, n_idle = articulate(m)
+            asm.add_spring(k_art, asm.attach(bodies[m.end_i.body], m.end_i.point),
+                           asm.attach(bodies[m.end_j.body], m.end_j.point))
+            idle.append(n_idle)
+        for sp in self.springs:
+            if sp.other is None:
+                asm.add_spring(sp.k, asm.attach(bodies[sp.body], sp.point))
+            else:
+                asm.add_spring(sp.k, asm.attach(bodies[sp.body], sp.point), asm.attach(bodies[sp.other], sp.point))
+        self._inertias(asm, bodies, lumped)
         shape = np.broadcast_shapes(*(np.shape(i) for i in idle)) if idle else ()
         return asm, np.stack([np.broadcast_to(i, shape) for i in idle], axis=-1) if idle else np.zeros(shape + (0,))
 
+    def compiled_forms(self, mass: bool = False, lumped: bool = False):
+        """The Hessian (and with `mass` the mass matrix) of :meth:`assembly` by the compiled
+        kernels (:mod:`model.kernels.condensation`), each member articulated in the kernel:
+        (asm, h (..., n, n), m (..., n, n) or None, idle (..., n_members))."""
+        from .kernels.condensation import add_member, flat, plate_map
+
+        asm = Assembly()
+        bodies = self._bodies(asm)
+        springs = []  # (k, s_i, s_j, end_i, end_j | None)
+        for mb in self.members:
+            springs.append((np.asarray(mb.k, dtype=float), mb.end_i.screws(), mb.end_j.screws(),
+                            asm.attach(bodies[mb.end_i.body], mb.end_i.point),
+                            asm.attach(bodies[mb.end_j.body], mb.end_j.point)))
+        for sp in self.springs:
+            end_j = None if sp.other is None else asm.attach(bodies[sp.other], sp.point)
+            springs.append((np.asarray(sp.k, dtype=float), None, None, asm.attach(bodies[sp.body], sp.point), end_j))
+        if mass:
+            self._inertias(asm, bodies, lumped)
+        shapes = []
+        for k, s_i, s_j, e_i, e_j in springs:
+            shapes.append(k.shape[:-2])
+            shapes += [x.shape[:-2] for x in (s_i, s_j) if x is not None]
+            for e in (e_i, e_j):
+                shapes += [t.shape[:-2] for t in (e.terms.values() if e is not None else ()) if t is not None]
+        shapes += [np.shape(p)[:-1] for p in asm._locks.values()]
+        for m6, e, _, _ in asm._inertias:
+            shapes += [m6.shape[:-2]] + [t.shape[:-2] for t in e.terms.values() if t is not None]
+        shape = np.broadcast_shapes(*shapes)
+        nb = int(np.prod(shape, dtype=int))
+        off, sizes, n = asm.offsets(), asm.sizes, asm.size
+        none = np.zeros((nb, 6, 0))
+        no_idx = np.zeros(0, dtype=np.int64)
+
+        def add(h, k, s_i, s_j, e_i, e_j, idle):
+            if k.shape[-1] == 6:  # one plate: the 12×12 with an empty second end
+                k = np.concatenate([np.concatenate([k, np.zeros(k.shape)], -1), np.zeros(k.shape[:-1] + (12,))], -2)
+            t_i, i_i = plate_map(e_i.terms, off, sizes, shape)
+            t_j, i_j = plate_map(e_j.terms, off, sizes, shape) if e_j is not None else (none, no_idx)
+            s_i = none if s_i is None else flat(s_i, shape, s_i.shape[-2:])
+            s_j = none if s_j is None else flat(s_j, shape, s_j.shape[-2:])
+            add_member(h, flat(k, shape, (12, 12)), s_i, s_j, t_i, i_i, t_j, i_j, IDLE_TOL, idle)
+
+        h = np.zeros((nb, n, n))
+        idle = np.zeros((nb, len(self.members)), dtype=np.int64)
+        scratch = np.zeros(nb, dtype=np.int64)
+        for i, (k, s_i, s_j, e_i, e_j) in enumerate(springs):
+            out = np.zeros(nb, dtype=np.int64) if i < len(self.members) else scratch
+            add(h, k, s_i, s_j, e_i, e_j, out)
+            if i < len(self.members):
+                idle[:, i] = out
+        h = asm.apply_locks(h.reshape(shape + (n, n)))
+        m = None
+        if mass:
+            m = np.zeros((nb, n, n))
+            for m6, e, _, _ in asm._inertias:
+                add(m, m6, None, None, e, None, scratch)
+            m = m.reshape(shape + (n, n))
+        return asm, h, m, idle.reshape(shape + (len(self.members),))
+
     def cartesian_stiffness(self, tcp_body: str) -> tuple[np.ndarray, np.ndarray]:
         """The 6×6 at `tcp_body`'s reference point, every other coordinate condensed (3.40):
-        (K (..., 6, 6), NaN where the structure is a mechanism; idle counts)."""
+        (K (..., 6, 6), NaN where the structure is a mechanism; idle counts).  By the compiled
+        kernels unless ``SMG_KERNELS=numpy`` (the reference: :meth:`assembly`)."""
+        if kernels_enabled():
+            from .kernels.condensation import condense_compiled
+
+            asm, h, _, idle = self.compiled_forms()
+            return condense_compiled(h, asm.indices(tcp_body)), idle
         asm, idle = self.assembly()
         return asm.condensed(tcp_body), idle
 
@@ -174,9 +249,12 @@ class Structure:
         are condensed statically.  A freedom locked in only some items of a batch (an actuator
         held in one design, compliant in another) gets an infinite frequency there: its
         eigenvalue comes out above 1e190, which `frequencies_from_eigenvalues` turns into +inf."""
-        asm, _ = self.assembly(lumped)
-        m = asm.mass_matrix()
-        h = asm.hessian()
+        if kernels_enabled():
+            asm, h, m, _ = self.compiled_forms(mass=True, lumped=lumped)
+        else:
+            asm, _ = self.assembly(lumped)
+            m = asm.mass_matrix()
+            h = asm.hessian()
         diag = np.abs(np.diagonal(m, axis1=-2, axis2=-1)).reshape(-1, asm.size)
         top = max(float(diag.max(initial=0.0)), 1e-300)
         off = asm.offsets()
@@ -197,7 +275,13 @@ class Structure:
                 m[..., i, i] = np.where(lk, 1.0, m[..., i, i])
                 h = np.array(h)
                 h[..., i, i] = np.where(lk, LOCKED_STIFFNESS, h[..., i, i])
-        return condense(h, keep), m[..., keep[:, None], keep[None, :]], keep_names
+        if kernels_enabled():
+            from .kernels.condensation import condense_compiled
+
+            k = condense_compiled(h, keep)
+        else:
+            k = condense(h, keep)
+        return k, m[..., keep[:, None], keep[None, :]], keep_names
 
 
 #: a 6×6 whose scaled least eigenvalue is below this leaves the platform a mechanism

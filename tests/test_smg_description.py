@@ -33,7 +33,11 @@ def test_the_generic_path_equals_the_smg_fast_path(design):
     ok = b.ok
     scale = np.sqrt(np.abs(np.einsum("...ii->...i", b.K[ok])))
     err = np.abs(a.K[ok] - b.K[ok]) / (scale[..., :, None] * scale[..., None, :])
-    assert err.max() < 1e-12, err.max()
+    # entry by entry against its own diagonals the two paths meet at the rounding of a Schur
+    # complement with cancellation (0.5–1.0e-12 on the δz diagonal, whichever IK and engine);
+    # against the matrix's largest entry they agree to ~2e-13
+    assert err.max() < 2e-12, err.max()
+    assert np.max(np.abs(a.K[ok] - b.K[ok])) <= 1e-12 * np.max(np.abs(b.K[ok]))
     fa, fb = robot_frequencies(smg_description(design), poses[:6]), natural_frequencies(design, poses[:6])
     assert fa.frequencies_hz.shape[-1] == 20
     assert np.max(np.abs(fa.frequencies_hz - fb.frequencies_hz) / fb.frequencies_hz) < 1e-10

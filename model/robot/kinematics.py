@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..kernels import kernels_enabled
 from ..screws import cpm
 from .compiled import CompiledRobot
 
@@ -55,6 +56,11 @@ def _adjoint(rot, p, twist):
     return np.concatenate([w, v], axis=-1)
 
 
+def _factor_twists(factors) -> np.ndarray:
+    """The factors' home twists as one array (nd, nf, 6)."""
+    return np.ascontiguousarray(np.stack([f.twist for f in factors], axis=1), dtype=float)
+
+
 @dataclass
 class Chain:
     """A limb at variables q: the motion after each factor (…, nf, 3, 3) and (…, nf, 3), each
@@ -72,6 +78,19 @@ def limb_chain(robot: CompiledRobot, limb: int, q: np.ndarray, batch_axes: int, 
     axis; or, with `rows` (m,) the design of each item, q (m, nv) for those items."""
     factors = robot.factors[limb]
     shape = q.shape[:-1]
+    if factors and q.shape[-1] and kernels_enabled():
+        from ..kernels.ik import limb_motions
+
+        if rows is None:
+            rows = np.broadcast_to(np.arange(q.shape[0]).reshape((-1,) + (1,) * batch_axes), shape)
+        rows = np.ascontiguousarray(np.broadcast_to(rows, shape).ravel(), dtype=np.int64)
+        nf, m = len(factors), rows.size
+        rot, pos, tw = np.empty((m, nf, 3, 3)), np.empty((m, nf, 3)), np.empty((m, nf, 6))
+        limb_motions(_factor_twists(factors), np.array([f.coef for f in factors], dtype=float),
+                     np.array([f.var for f in factors], dtype=np.int64), rows,
+                     np.ascontiguousarray(q.reshape(m, -1), dtype=float), rot, pos, tw)
+        rot, pos, tw = rot.reshape(shape + (nf, 3, 3)), pos.reshape(shape + (nf, 3)), tw.reshape(shape + (nf, 6))
+        return Chain(rot, pos, tw, rot[..., -1, :, :], pos[..., -1, :])
     r = np.broadcast_to(np.eye(3), shape + (3, 3))
     p = np.zeros(shape + (3,))
     rots, poss, twists = [], [], []
@@ -171,8 +190,24 @@ def inverse_kinematics(robot: CompiledRobot, pose, iterations: int = MAX_ITERATI
     rot_t, tcp_t = rot_t.reshape(-1, 3, 3), tcp_t.reshape(-1, 3)
     tcp_i = robot.tcp[rows]
     qs, oks, res = [], [], []
+    compiled = kernels_enabled()
     for li, factors in enumerate(robot.factors):
         nv = robot.n_vars[li]
+        if compiled and factors and nv:
+            from ..kernels.ik import limb_newton
+
+            q = np.empty((len(rows), nv))
+            r = np.empty(len(rows))
+            limb_newton(_factor_twists(factors),
+                        np.array([f.coef for f in factors], dtype=float),
+                        np.array([f.var for f in factors], dtype=np.int64),
+                        nv, np.ascontiguousarray(rows), np.ascontiguousarray(rot_t), np.ascontiguousarray(tcp_t),
+                        np.ascontiguousarray(tcp_i, dtype=float), iterations, TOLERANCE, q, r)
+            r = r.reshape(batch)
+            qs.append(q.reshape(batch + (nv,)))
+            oks.append(r < TOLERANCE)
+            res.append(r)
+            continue
         q = np.zeros((len(rows), nv))
         live = np.arange(len(rows))  # the items still iterating: converged ones stop
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..inertia import frame_inertia
+from ..kernels import kernels_enabled
 from ..springs import beam_stiffness
 from ..structure import GROUND, FlexibleMember, GroundedSpring, MemberEnd, RigidBody, Structure
 from .compiled import CompiledRobot
@@ -215,5 +216,15 @@ def _member(name, a, b, n_hint, sec, ax, end_i, end_j) -> FlexibleMember:
     z = np.where(zn > 1e-9, z, alt)
     z = _unit(z)
     col = lambda v: _col(v, ax)  # noqa: E731
-    k = beam_stiffness(length, col(sec.ea), col(sec.gj), col(sec.ei_p), col(sec.ei_n), x, z)
+    if kernels_enabled():
+        from ..kernels.beams import beam_global
+        from ..kernels.condensation import flat
+
+        props = [length, col(sec.ea), col(sec.gj), col(sec.ei_p), col(sec.ei_n)]
+        shape = np.broadcast_shapes(*(np.shape(v) for v in props), x.shape[:-1], z.shape[:-1])
+        k = np.empty((int(np.prod(shape, dtype=int)), 12, 12))
+        beam_global(*(flat(v, shape, ()) for v in props), flat(x, shape, (3,)), flat(z, shape, (3,)), k)
+        k = k.reshape(shape + (12, 12))
+    else:
+        k = beam_stiffness(length, col(sec.ea), col(sec.gj), col(sec.ei_p), col(sec.ei_n), x, z)
     return FlexibleMember(name, k, end_i, end_j, col(sec.mass_per_length) * length)

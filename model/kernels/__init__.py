@@ -1,0 +1,14 @@
+"""Compiled kernels (numba) for the hot paths, each the same algorithm as a NumPy reference
+elsewhere in `model` that the tests compare it with (1e-12): the generic inverse kinematics'
+Newton iteration (`ik`), a member's articulation, congruence and scatter into the Hessian and
+the Schur-complement condensation (`condensation`), the Euler–Bernoulli member in F0 (`beams`).
+
+Compilation is cached on disk (numba's cache, next to these files or, where that directory is
+read-only, in ``NUMBA_CACHE_DIR`` or the user's cache); where no cache can be written the
+kernels compile in memory, once per process.  ``SMG_KERNELS=numpy`` in the environment selects
+the NumPy reference everywhere (for comparison and debugging).
+"""
+
+from ._jit import kernels_enabled
+
+__all__ = ["kernels_enabled"]

@@ -1,0 +1,280 @@
+"""Newton's method on a limb's loop closure, compiled: the same iteration as
+:func:`model.robot.kinematics.inverse_kinematics` (its NumPy reference), item by item.
+
+A limb's motion is the product of exponentials ``g(q) = Π_f exp(ξ_f c_f q_{v(f)})``; the pose
+error at the TCP is ``[θ; δ]`` (θ the rotation vector of ``R_target R(q)ᵀ``, δ the TCP's
+position error), the step the damped Gauss–Newton step ``(JᵀJ + μ1) Δq = Jᵀ e`` with
+μ = 1e-12 tr(JᵀJ), at most 0.5 in norm; an item stops after the step taken once its error is
+below 1e-3 of the tolerance.  Lengths m, angles rad.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._jit import jit
+
+__all__ = ["limb_newton"]
+
+
+@jit
+def _exp_twist(w0, w1, w2, v0, v1, v2, q, rot, p):
+    """exp(ξ q) of a unit twist (Rodrigues; a translation when ω = 0) into rot (3, 3), p (3,)."""
+    s = np.sin(q)
+    c1 = 1.0 - np.cos(q)
+    k = ((0.0, -w2, w1), (w2, 0.0, -w0), (-w1, w0, 0.0))
+    for i in range(3):
+        for j in range(3):
+            kk = k[i][0] * k[0][j] + k[i][1] * k[1][j] + k[i][2] * k[2][j]
+            rot[i, j] = (1.0 if i == j else 0.0) + s * k[i][j] + c1 * kk
+    if w0 * w0 + w1 * w1 + w2 * w2 > 0.5:
+        c0 = w1 * v2 - w2 * v1
+        c1_ = w2 * v0 - w0 * v2
+        c2 = w0 * v1 - w1 * v0
+        wv = w0 * v0 + w1 * v1 + w2 * v2
+        cx = (c0, c1_, c2)
+        wq = (w0, w1, w2)
+        for i in range(3):
+            acc = 0.0
+            for j in range(3):
+                acc += ((1.0 if i == j else 0.0) - rot[i, j]) * cx[j]
+            p[i] = acc + wq[i] * wv * q
+    else:
+        p[0] = v0 * q
+        p[1] = v1 * q
+        p[2] = v2 * q
+
+
+@jit
+def _rotation_vector(r, out):
+    """log of a rotation (3, 3) as a rotation vector into out (3,) (as the NumPy reference)."""
+    a0 = 0.5 * (r[2, 1] - r[1, 2])
+    a1 = 0.5 * (r[0, 2] - r[2, 0])
+    a2 = 0.5 * (r[1, 0] - r[0, 1])
+    s = np.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+    c = 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0)
+    ang = np.arctan2(s, c)
+    scale = ang / s if s > 1e-15 else 1.0
+    out[0] = a0 * scale
+    out[1] = a1 * scale
+    out[2] = a2 * scale
+    if c < -0.99:  # near π: the axis from (R + Rᵀ)/2 + 1
+        sym = np.empty((3, 3))
+        for i in range(3):
+            for j in range(3):
+                sym[i, j] = 0.5 * (r[i, j] + r[j, i]) + (1.0 if i == j else 0.0)
+        col = 0
+        for i in range(1, 3):
+            if sym[i, i] > sym[col, col]:
+                col = i
+        n = np.sqrt(sym[0, col] ** 2 + sym[1, col] ** 2 + sym[2, col] ** 2)
+        n = max(n, 1e-300)
+        e0, e1, e2 = sym[0, col] / n, sym[1, col] / n, sym[2, col] / n
+        if e0 * a0 + e1 * a1 + e2 * a2 < 0:
+            e0, e1, e2 = -e0, -e1, -e2
+        out[0] = e0 * ang
+        out[1] = e1 * ang
+        out[2] = e2 * ang
+
+
+@jit
+def _limb_error(tw, coef, var, q, rot_t, tcp_t, tcp_i, cols, err, work):
+    """Forward kinematics of one limb at q: the TCP-referred twist of each factor into cols
+    (nf, 6) and the pose error into err (6,); work (nf + 7, 6) scratch."""
+    nf = tw.shape[0]
+    cur = work[:nf]
+    r = work[nf:nf + 3, :3]
+    nr = work[nf:nf + 3, 3:]
+    er = work[nf + 3:nf + 6, :3]
+    rel = work[nf + 3:nf + 6, 3:]
+    p = work[nf + 6, :3]
+    ep = work[nf + 6, 3:]
+    for i in range(3):
+        p[i] = 0.0
+        for j in range(3):
+            r[i, j] = 1.0 if i == j else 0.0
+    for f in range(nf):
+        # the factor's current twist: [R ω; R v + p × R ω]
+        for i in range(3):
+            cur[f, i] = r[i, 0] * tw[f, 0] + r[i, 1] * tw[f, 1] + r[i, 2] * tw[f, 2]
+        for i in range(3):
+            cur[f, 3 + i] = r[i, 0] * tw[f, 3] + r[i, 1] * tw[f, 4] + r[i, 2] * tw[f, 5]
+        cur[f, 3] += p[1] * cur[f, 2] - p[2] * cur[f, 1]
+        cur[f, 4] += p[2] * cur[f, 0] - p[0] * cur[f, 2]
+        cur[f, 5] += p[0] * cur[f, 1] - p[1] * cur[f, 0]
+        _exp_twist(tw[f, 0], tw[f, 1], tw[f, 2], tw[f, 3], tw[f, 4], tw[f, 5], coef[f] * q[var[f]], er, ep)
+        q0 = r[0, 0] * ep[0] + r[0, 1] * ep[1] + r[0, 2] * ep[2] + p[0]
+        q1 = r[1, 0] * ep[0] + r[1, 1] * ep[1] + r[1, 2] * ep[2] + p[1]
+        q2 = r[2, 0] * ep[0] + r[2, 1] * ep[1] + r[2, 2] * ep[2] + p[2]
+        p[0], p[1], p[2] = q0, q1, q2
+        for i in range(3):
+            for j in range(3):
+                nr[i, j] = r[i, 0] * er[0, j] + r[i, 1] * er[1, j] + r[i, 2] * er[2, j]
+        for i in range(3):
+            for j in range(3):
+                r[i, j] = nr[i, j]
+    now0 = r[0, 0] * tcp_i[0] + r[0, 1] * tcp_i[1] + r[0, 2] * tcp_i[2] + p[0]
+    now1 = r[1, 0] * tcp_i[0] + r[1, 1] * tcp_i[1] + r[1, 2] * tcp_i[2] + p[1]
+    now2 = r[2, 0] * tcp_i[0] + r[2, 1] * tcp_i[1] + r[2, 2] * tcp_i[2] + p[2]
+    for i in range(3):
+        for j in range(3):
+            rel[i, j] = rot_t[i, 0] * r[j, 0] + rot_t[i, 1] * r[j, 1] + rot_t[i, 2] * r[j, 2]
+    _rotation_vector(rel, err[:3])
+    err[3] = tcp_t[0] - now0
+    err[4] = tcp_t[1] - now1
+    err[5] = tcp_t[2] - now2
+    now = (now0, now1, now2)
+    for f in range(nf):
+        w0, w1, w2 = cur[f, 0], cur[f, 1], cur[f, 2]
+        cols[f, 0] = w0
+        cols[f, 1] = w1
+        cols[f, 2] = w2
+        cols[f, 3] = cur[f, 3] + (w1 * now[2] - w2 * now[1])
+        cols[f, 4] = cur[f, 4] + (w2 * now[0] - w0 * now[2])
+        cols[f, 5] = cur[f, 5] + (w0 * now[1] - w1 * now[0])
+
+
+@jit
+def _solve(a, b, x):
+    """a x = b for a small square a (n, n), b (n,) into x (n,): Gaussian elimination with
+    partial pivoting (as LAPACK's gesv); a and b are overwritten."""
+    n = a.shape[0]
+    for k in range(n):
+        piv = k
+        big = abs(a[k, k])
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > big:
+                big = abs(a[i, k])
+                piv = i
+        if piv != k:
+            for j in range(n):
+                t = a[k, j]
+                a[k, j] = a[piv, j]
+                a[piv, j] = t
+            t = b[k]
+            b[k] = b[piv]
+            b[piv] = t
+        for i in range(k + 1, n):
+            f = a[i, k] / a[k, k]
+            for j in range(k + 1, n):
+                a[i, j] -= f * a[k, j]
+            b[i] -= f * b[k]
+    for k in range(n - 1, -1, -1):
+        acc = b[k]
+        for j in range(k + 1, n):
+            acc -= a[k, j] * x[j]
+        x[k] = acc / a[k, k]
+
+
+@jit
+def _max_abs(err):
+    """max |err_i|, NaN if any component is NaN (as NumPy's max)."""
+    big = 0.0
+    for i in range(err.shape[0]):
+        if np.isnan(err[i]):
+            return np.nan
+        big = max(big, abs(err[i]))
+    return big
+
+
+@jit
+def limb_newton(twists, coef, var, n_vars, rows, rot_t, tcp_t, tcp_i, iterations, tol, q_out, res_out):
+    """One limb's variables for every item by Newton's method from q = 0.
+
+    twists (nd, nf, 6) at home; coef (nf,) ±1; var (nf,) the variable each factor turns;
+    rows (m,) each item's design; rot_t (m, 3, 3), tcp_t (m, 3) the platform's target
+    orientation and TCP position; tcp_i (m, 3) the TCP at home.  Writes q_out (m, n_vars) and
+    res_out (m,): the largest error component after the iteration (m or rad)."""
+    m = rows.shape[0]
+    nf = coef.shape[0]
+    cols = np.empty((nf, 6))
+    err = np.empty(6)
+    work = np.empty((nf + 7, 6))
+    jac = np.empty((6, n_vars))
+    a = np.empty((n_vars, n_vars))
+    g = np.empty(n_vars)
+    step = np.empty(n_vars)
+    q = np.empty(n_vars)
+    for it in range(m):
+        tw = twists[rows[it]]
+        q[:] = 0.0
+        for _ in range(iterations):
+            _limb_error(tw, coef, var, q, rot_t[it], tcp_t[it], tcp_i[it], cols, err, work)
+            jac[:] = 0.0
+            for f in range(nf):
+                for i in range(6):
+                    jac[i, var[f]] += coef[f] * cols[f, i]
+            for i in range(n_vars):
+                for j in range(n_vars):
+                    acc = 0.0
+                    for r_ in range(6):
+                        acc += jac[r_, i] * jac[r_, j]
+                    a[i, j] = acc
+                acc = 0.0
+                for r_ in range(6):
+                    acc += jac[r_, i] * err[r_]
+                g[i] = acc
+            tr = 0.0
+            for i in range(n_vars):
+                tr += a[i, i]
+            mu = 1e-12 * (tr + 1e-30)
+            for i in range(n_vars):
+                a[i, i] += mu
+            _solve(a, g, step)
+            norm = 0.0
+            for i in range(n_vars):
+                norm += step[i] * step[i]
+            norm = np.sqrt(norm)
+            scale = min(1.0, 0.5 / max(norm, 1e-300))
+            for i in range(n_vars):
+                new = q[i] + step[i] * scale
+                q[i] = new if np.isfinite(new) else 0.0
+            if not _max_abs(err) >= 1e-3 * tol:
+                break
+        _limb_error(tw, coef, var, q, rot_t[it], tcp_t[it], tcp_i[it], cols, err, work)
+        res_out[it] = _max_abs(err)
+        for i in range(n_vars):
+            q_out[it, i] = q[i]
+
+
+@jit
+def limb_motions(twists, coef, var, rows, q, rot_out, pos_out, tw_out):
+    """Forward kinematics of one limb (the product of exponentials) for every item: the motion
+    after each factor into rot_out (m, nf, 3, 3), pos_out (m, nf, 3), and each factor's current
+    twist at the origin into tw_out (m, nf, 6).  twists (nd, nf, 6), coef (nf,), var (nf,),
+    rows (m,) each item's design, q (m, nv)."""
+    m = rows.shape[0]
+    nf = coef.shape[0]
+    er = np.empty((3, 3))
+    ep = np.empty(3)
+    for it in range(m):
+        tw = twists[rows[it]]
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+        p0, p1, p2 = 0.0, 0.0, 0.0
+        for f in range(nf):
+            w0 = r00 * tw[f, 0] + r01 * tw[f, 1] + r02 * tw[f, 2]
+            w1 = r10 * tw[f, 0] + r11 * tw[f, 1] + r12 * tw[f, 2]
+            w2 = r20 * tw[f, 0] + r21 * tw[f, 1] + r22 * tw[f, 2]
+            tw_out[it, f, 0], tw_out[it, f, 1], tw_out[it, f, 2] = w0, w1, w2
+            tw_out[it, f, 3] = r00 * tw[f, 3] + r01 * tw[f, 4] + r02 * tw[f, 5] + (p1 * w2 - p2 * w1)
+            tw_out[it, f, 4] = r10 * tw[f, 3] + r11 * tw[f, 4] + r12 * tw[f, 5] + (p2 * w0 - p0 * w2)
+            tw_out[it, f, 5] = r20 * tw[f, 3] + r21 * tw[f, 4] + r22 * tw[f, 5] + (p0 * w1 - p1 * w0)
+            _exp_twist(tw[f, 0], tw[f, 1], tw[f, 2], tw[f, 3], tw[f, 4], tw[f, 5], coef[f] * q[it, var[f]], er, ep)
+            n0 = r00 * ep[0] + r01 * ep[1] + r02 * ep[2] + p0
+            n1 = r10 * ep[0] + r11 * ep[1] + r12 * ep[2] + p1
+            n2 = r20 * ep[0] + r21 * ep[1] + r22 * ep[2] + p2
+            p0, p1, p2 = n0, n1, n2
+            a00 = r00 * er[0, 0] + r01 * er[1, 0] + r02 * er[2, 0]
+            a01 = r00 * er[0, 1] + r01 * er[1, 1] + r02 * er[2, 1]
+            a02 = r00 * er[0, 2] + r01 * er[1, 2] + r02 * er[2, 2]
+            a10 = r10 * er[0, 0] + r11 * er[1, 0] + r12 * er[2, 0]
+            a11 = r10 * er[0, 1] + r11 * er[1, 1] + r12 * er[2, 1]
+            a12 = r10 * er[0, 2] + r11 * er[1, 2] + r12 * er[2, 2]
+            a20 = r20 * er[0, 0] + r21 * er[1, 0] + r22 * er[2, 0]
+            a21 = r20 * er[0, 1] + r21 * er[1, 1] + r22 * er[2, 1]
+            a22 = r20 * er[0, 2] + r21 * er[1, 2] + r22 * er[2, 2]
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = a00, a01, a02, a10, a11, a12, a20, a21, a22
+            rot_out[it, f, 0, 0], rot_out[it, f, 0, 1], rot_out[it, f, 0, 2] = r00, r01, r02
+            rot_out[it, f, 1, 0], rot_out[it, f, 1, 1], rot_out[it, f, 1, 2] = r10, r11, r12
+            rot_out[it, f, 2, 0], rot_out[it, f, 2, 1], rot_out[it, f, 2, 2] = r20, r21, r22
+            pos_out[it, f, 0], pos_out[it, f, 1], pos_out[it, f, 2] = p0, p1, p2

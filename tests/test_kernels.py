@@ -1,0 +1,202 @@
+"""The compiled kernels (model.kernels) against the NumPy reference they replace (``SMG_KERNELS=numpy``):
+the same 6×6, mass matrices, frequencies, joint variables, masks, reasons and idle counts, on random
+designs and poses of the three robots written as data, unreachable poses, idle spins, mechanisms,
+a flattened Π-joint; and the package working where numba can write no cache."""
+
+import copy
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from model.delta import DeltaDesign, delta_preset
+from model.robot import compile_robot, inverse_kinematics, robot_frequencies, robot_stiffness
+from model.robot.posture import robot_structure
+from model.robots import any_preset, as_description
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _both(monkeypatch, fn):
+    """fn() with the kernels, then with the NumPy reference."""
+    monkeypatch.setenv("SMG_KERNELS", "numba")
+    fast = fn()
+    monkeypatch.setenv("SMG_KERNELS", "numpy")
+    ref = fn()
+    monkeypatch.setenv("SMG_KERNELS", "numba")
+    return fast, ref
+
+
+def _scaled(a, b):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    assert np.array_equal(np.isnan(a), np.isnan(b))
+    ok = ~np.isnan(b)
+    top = np.max(np.abs(b[ok]), initial=0.0)
+    return float(np.max(np.abs(a[ok] - b[ok]), initial=0.0) / (top if top > 0 else 1.0))
+
+
+def _delta_designs(n, seed, compliant=False):
+    rng = np.random.default_rng(seed)
+    base = delta_preset().to_interchange()
+    out = []
+    for _ in range(n):
+        d = copy.deepcopy(base)
+        d["geometry"]["upper_arm"] = float(rng.uniform(0.3, 0.4))
+        d["geometry"]["forearm"] = float(rng.uniform(0.75, 0.9))
+        d["geometry"]["tool_offset"] = float(rng.uniform(0.0, 0.06))
+        d["forearm"]["section"]["diameter"] = float(rng.uniform(0.014, 0.026))
+        if compliant:
+            d["actuator"]["stiffness"] = float(rng.uniform(1e4, 1e5))  # a compliant drive: a grounded spring
+        out.append(as_description(DeltaDesign.model_validate(d)))
+    return out
+
+
+def _poses(rng, n, centre, spread):
+    return centre + rng.uniform(-1, 1, size=(n, len(centre))) * spread
+
+
+CASES = {
+    "delta": lambda rng: (_delta_designs(3, 1), np.vstack([
+        _poses(rng, 12, np.array([0.0, 0.0, 0.78]), np.array([0.25, 0.25, 0.12])),
+        [[1.5, 0.0, 0.8], [0.0, 0.0, 3.0]]])),  # two poses out of reach
+    "delta-compliant-drive": lambda rng: (_delta_designs(2, 2, compliant=True), np.vstack([
+        _poses(rng, 8, np.array([0.0, 0.0, 0.78]), np.array([0.25, 0.25, 0.12])), [[1.5, 0.0, 0.8]]])),
+    "smg": lambda rng: ([as_description(any_preset("reference"))], np.vstack([
+        np.array(any_preset("reference").reference_pose.as_tuple())
+        + rng.uniform(-1, 1, size=(10, 4)) * np.array([0.1, 0.1, 0.05, 0.6]),
+        [[0.0, 0.0, 5.0, 0.0]]])),
+    "orthoglide": lambda rng: ([as_description(any_preset("orthoglide-reference"))], np.vstack([
+        _poses(rng, 10, np.zeros(3), np.full(3, 0.08)), [[0.6, 0.0, 0.0]]])),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_inverse_kinematics_kernel_is_the_numpy_newton(monkeypatch, case):
+    designs, poses = CASES[case](np.random.default_rng(7))
+    robot = compile_robot(designs)
+    p = np.broadcast_to(poses, (len(designs),) + poses.shape)
+    fast, ref = _both(monkeypatch, lambda: inverse_kinematics(robot, p))
+    assert np.array_equal(fast.ok, ref.ok) and (~ref.ok).any() and ref.ok.any()
+    assert (fast.reason == ref.reason).all() or np.array_equal(fast.reason != "", ref.reason != "")
+    for qa, qb in zip(fast.q, ref.q):
+        assert np.max(np.abs(qa[ref.ok] - qb[ref.ok])) < 1e-12
+    assert np.max(np.abs(fast.residual[ref.ok] - ref.residual[ref.ok])) < 1e-12
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_stiffness_kernels_are_the_numpy_engine(monkeypatch, case):
+    """The 6×6 at the TCP, its indices, masks, reasons and idle counts."""
+    designs, poses = CASES[case](np.random.default_rng(3))
+    robot = compile_robot(designs)
+    fast, ref = _both(monkeypatch, lambda: robot_stiffness(robot, poses))
+    assert np.array_equal(fast.ok, ref.ok) and (~ref.ok).any()
+    assert (fast.reason == ref.reason).all()
+    assert np.array_equal(fast.idle, ref.idle)
+    assert _scaled(fast.K, ref.K) < 1e-12
+    for name in ("kappa_t", "kappa_r", "lambda_min_k22", "lambda_min_k11"):
+        assert _scaled(getattr(fast, name), getattr(ref, name)) < 1e-11, name
+    if case.startswith("delta"):
+        assert (ref.idle[ref.ok] == 6).all()  # six ball-jointed bars, each with its idle spin
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_elastodynamic_kernels_are_the_numpy_engine(monkeypatch, case):
+    """K condensed to the coordinates with inertia and M in them, massless and lumped members; the
+    frequencies then agree to the eigensolver's conditioning."""
+    designs, poses = CASES[case](np.random.default_rng(5))
+    robot = compile_robot(designs)
+    p = np.broadcast_to(poses, (len(designs),) + poses.shape)
+    reach = inverse_kinematics(robot, p).ok.all(axis=0)
+    p = p[:, reach]
+    ik = inverse_kinematics(robot, p)
+    assert ik.ok.all() and p.shape[1] >= 8
+    for lumped in (False, True):
+        def forms(lumped=lumped):
+            return robot_structure(robot, ik.q, p).stiffness_and_mass(lumped)
+        (kf, mf, nf), (kr, mr, nr) = _both(monkeypatch, forms)
+        assert nf == nr and _scaled(kf, kr) < 1e-12 and _scaled(mf, mr) < 1e-12
+    fast, ref = _both(monkeypatch, lambda: robot_frequencies(robot, p))
+    assert np.array_equal(fast.ok, ref.ok)
+    fin = np.isfinite(ref.frequencies_hz)
+    assert np.array_equal(fin, np.isfinite(fast.frequencies_hz))
+    assert np.max(np.abs(fast.frequencies_hz[fin] / ref.frequencies_hz[fin] - 1)) < 1e-9
+
+
+def test_a_mechanism_is_the_same_mechanism_in_both():
+    """The Delta with its first upper arm removed: NaN in both, the same items."""
+    robot = compile_robot(as_description(delta_preset()))
+    p = robot.reference_pose[:, None, :3]
+    ik = inverse_kinematics(robot, p)
+
+    def without_arm():
+        st = robot_structure(robot, ik.q, p)
+        st.members = [m for m in st.members if not m.name.startswith("arm1")]
+        return st.cartesian_stiffness("platform")
+
+    old = os.environ.get("SMG_KERNELS")
+    try:
+        os.environ["SMG_KERNELS"] = "numba"
+        kf, _ = without_arm()
+        os.environ["SMG_KERNELS"] = "numpy"
+        kr, _ = without_arm()
+    finally:
+        os.environ.pop("SMG_KERNELS") if old is None else os.environ.__setitem__("SMG_KERNELS", old)
+    assert np.isnan(kf).all() and np.isnan(kr).all()
+
+
+def test_a_ball_jointed_bar_compiled_is_its_axial_spring():
+    """The rank-one EA/L spring between two bodies, by the kernel alone (a closed form)."""
+    from model.springs import beam_stiffness
+    from model.structure import FlexibleMember, MemberEnd, RigidBody, Structure
+
+    a, b = np.array([0.1, -0.2, 0.3]), np.array([0.5, 0.4, 1.1])
+    ea, length = 2.9e6, np.linalg.norm(b - a)
+    axis = (b - a) / length
+    z = np.cross(axis, [0.3, -0.2, 0.9])
+    k = beam_stiffness(length, ea, 40.0, 150.0, 150.0, axis, z / np.linalg.norm(z))
+    st = Structure([RigidBody("one", a), RigidBody("two", b)],
+                   [FlexibleMember("bar", k, MemberEnd("one", a, "S"), MemberEnd("two", b, "S"))])
+    _, h, _, idle = st.compiled_forms()
+    g = np.concatenate([np.zeros(3), -axis, np.zeros(3), axis])
+    exact = ea / length * np.outer(g, g)
+    assert idle.tolist() == [1] and np.max(np.abs(h - exact)) < 1e-12 * np.max(np.abs(exact))
+
+
+def test_a_flattened_pi_joint_is_refused_the_same_way(monkeypatch):
+    """An SMG posture with a flattened Π-joint: the same reason with or without kernels."""
+    robot = compile_robot(as_description(any_preset("reference")))
+    far = np.array([[[0.0, 0.0, 1.6, 0.0], [0.0, 0.9, 0.95, 0.0]]])
+    fast, ref = _both(monkeypatch, lambda: robot_stiffness(robot, far))
+    assert not ref.ok.any() and np.array_equal(fast.ok, ref.ok) and (fast.reason == ref.reason).all()
+
+
+def test_kernels_work_where_no_cache_can_be_written(tmp_path):
+    """A copy of the package whose kernel folder cannot hold a __pycache__ and a NUMBA_CACHE_DIR that
+    cannot be created (a path under a regular file: refused even to root): compiled in memory, the
+    same numbers."""
+    for pkg in ("model",):
+        shutil.copytree(ROOT / pkg, tmp_path / pkg, ignore=shutil.ignore_patterns("__pycache__"))
+    (tmp_path / "model" / "kernels" / "__pycache__").write_text("not a folder")
+    blocker = tmp_path / "blocker"
+    blocker.write_text("")
+    code = ("import numpy as np\n"
+            "from model.robot import robot_stiffness\n"
+            "from model.robots import any_preset, as_description\n"
+            "r = robot_stiffness(as_description(any_preset('delta-reference')))\n"
+            "print(repr(float(r.kappa_t[0, 0])))\n")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(blocker / "cache"), SMG_KERNELS="numba", PYTHONPATH=str(tmp_path))
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert str(tmp_path) in subprocess.run(
+        [sys.executable, "-c", "import model; print(model.__file__)"], cwd=tmp_path, env=env,
+        capture_output=True, text=True).stdout
+    env_ref = dict(env, SMG_KERNELS="numpy")
+    ref = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env_ref, capture_output=True, text=True,
+                         timeout=300)
+    assert abs(float(out.stdout) / float(ref.stdout) - 1) < 1e-12
+    assert not any((tmp_path / "model" / "kernels").glob("*.nbi"))
