@@ -453,10 +453,21 @@ def cmd_optimize(args) -> int:
     rows = res.rows()
     last = res.history[-1] if res.history else {}
     if rows:
-        sii = [r["sii"] for r in rows]
-        print(f"{run.spec.name}: {len(rows)} designs on the front after {last.get('generation')} generations "
-              f"({last.get('evaluations')} evaluations, hypervolume {last.get('hypervolume', 0):.5g}); "
-              f"SII {min(sii):.3f} to {max(sii):.3f}; results in {out}/")
+        head = (f"{run.spec.name}: {len(rows)} designs on the front after {last.get('generation')} generations "
+                f"({last.get('evaluations')} evaluations, hypervolume {last.get('hypervolume', 0):.5g}); ")
+        if run.spec.by_variables:
+            from optimizer.quantities import objective_column
+
+            spans = []
+            units = res.units()
+            for o in run.spec.objectives:
+                col = objective_column(run.spec, o)
+                vals = [r[col] for r in rows if r.get(col) is not None]
+                spans.append(f"{col} {min(vals):.4g} to {max(vals):.4g} {units[col]}" if vals else f"{col} –")
+            print(head + "; ".join(spans) + f"; results in {out}/")
+        else:
+            sii = [r["sii"] for r in rows]
+            print(head + f"SII {min(sii):.3f} to {max(sii):.3f}; results in {out}/")
     else:
         print(f"{run.spec.name}: no feasible design found; results in {out}/")
     return 0

@@ -12,7 +12,7 @@ from model.fourier import FUNDAMENTAL_HZ, MOTIONS  # noqa: E402
 from model.smg.constraint_wrenches import ACTUATOR_NAMES, JOINT_NAMES  # noqa: E402
 from model.smg.constructions import AXES  # noqa: E402
 
-__all__ = ["all_figures", "close", "pareto_png"]
+__all__ = ["all_figures", "close", "pareto_png", "objectives_png"]
 
 
 def close(fig) -> None:
@@ -189,6 +189,30 @@ def pareto_png(rows: list[dict], reference: tuple[float, float], title: str | No
         ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right")
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def objectives_png(rows: list[dict], x: tuple[str, str], y: tuple[str, str], reference: tuple[float, float],
+                   title: str | None = None) -> bytes:
+    """The front's first two objectives (column, unit) against each other, the base design marked:
+    PNG bytes."""
+    import io
+
+    fig, ax = plt.subplots(figsize=(7.5, 5.5))
+    pts = [r for r in rows if r.get(x[0]) is not None and r.get(y[0]) is not None]
+    if pts:
+        ax.scatter([r[x[0]] for r in pts], [r[y[0]] for r in pts], s=28, label="Pareto front")
+    ax.scatter([reference[0]], [reference[1]], marker="*", s=220, c="red", label="base design")
+    ax.set_xlabel(f"{x[0]} [{x[1]}]")
+    ax.set_ylabel(f"{y[0]} [{y[1]}]")
+    if title:
+        ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best")
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)

@@ -5,6 +5,9 @@ worker process that dies (after a pause that doubles, up to a minute, while they
 dying young), and a reaper that returns runs with expired leases to the queue (or fails
 them after `max_attempts`).  The workers stop when `serve` dies, even by SIGKILL.  More
 workers, on this machine or another, join with `smg worker --db URL`.
+
+Process titles (``ps``, ``top``): the server is ``smg serve HOST:PORT``, each worker
+``smg worker <id>`` (the id the runs it holds record); see `app.worker.set_process_title`.
 """
 
 from __future__ import annotations
@@ -49,13 +52,17 @@ class _Slot:
 
 
 def serve(db_url: str | None, workers: int, host: str, port: int, lease_seconds: float) -> int:
+    """`smg serve`: the API on `host`:`port` and `workers` worker processes on one store, until
+    SIGTERM or SIGINT; 2 (and one line on stderr) for a bad setting or an unusable database."""
     import uvicorn
     from pydantic import ValidationError
 
     from .api import create_app
     from .settings import Settings
     from .storage import StorageUnavailable, open_store
+    from .worker import set_process_title
 
+    set_process_title(f"smg serve {host}:{port}", "smg serve")
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
     logging.getLogger("alembic").setLevel(logging.WARNING)  # the schema check is not news
     try:

@@ -18,6 +18,10 @@ What stops a run, and how:
 * losing the lease (another worker reclaimed the run): this worker drops it silently;
 * the worker's parent (`smg serve`) dying: a worker started by `serve` notices within a
   second and stops too (it would otherwise go on claiming runs beside the new server's).
+
+Each worker process is titled ``smg worker <id>`` (`set_process_title`), the id it records
+on the runs it holds (``GET /runs/{id}`` shows it as ``worker``), so that ``ps`` and ``top``
+tell the workers apart and tie a run to its process.
 """
 
 from __future__ import annotations
@@ -36,10 +40,10 @@ from optimizer import OptimizationRun, RunSpec
 from optimizer.checkpoint import CheckpointError
 
 from .files import json_safe
-from .storage.store import CANCEL, LOST, MAX_ATTEMPTS, RunStore, StorageUnavailable, open_store
+from .storage.store import CANCEL, LOST, MAX_ATTEMPTS, RunStatus, RunStore, StorageUnavailable, open_store
 
 __all__ = ["worker_id", "execute_claim", "work_once", "worker_loop", "failure_reason", "limit_memory",
-           "Backoff"]
+           "Backoff", "set_process_title"]
 
 log = logging.getLogger("smg.worker")
 
@@ -120,7 +124,7 @@ def execute_claim(store: RunStore, claim, worker: str, lease_seconds: float, sho
     hb = threading.Thread(target=beat, daemon=True, name=f"heartbeat-{run_id[:8]}")
     hb.start()
 
-    def finish(status: str, error: str | None = None) -> str:
+    def finish(status: RunStatus, error: str | None = None) -> str:
         done = _until_stored(lambda: store.finish(run_id, worker, status, error), should_stop, f"run {run_id}")
         return status if done else "lost"
 
@@ -132,7 +136,7 @@ def execute_claim(store: RunStore, claim, worker: str, lease_seconds: float, sho
                 run = OptimizationRun(RunSpec.model_validate(claim.spec), client=client)
         except Exception as e:  # noqa: BLE001 - whatever the stored spec or checkpoint holds
             log.warning("run %s cannot start: %s", run_id, failure_reason(e))
-            return finish("failed", failure_reason(e))
+            return finish(RunStatus.FAILED, failure_reason(e))
         every = run.spec.checkpoint_every
         while not run.done:
             if should_stop():
@@ -141,7 +145,7 @@ def execute_claim(store: RunStore, claim, worker: str, lease_seconds: float, sho
             if not keep["ok"]:
                 info = _until_stored(lambda: store.get_run(run_id), should_stop, f"run {run_id}")
                 if info is not None and info.cancel_requested and info.worker == worker:
-                    return finish("cancelled")
+                    return finish(RunStatus.CANCELLED)
                 return "lost"
             rec = json_safe(run.step())
             ckpt = run.state() if (run.generation % every == 0 or run.done) else None
@@ -151,11 +155,11 @@ def execute_claim(store: RunStore, claim, worker: str, lease_seconds: float, sho
             if outcome in (None, LOST):
                 return "lost"
             if outcome == CANCEL:
-                return finish("cancelled")
-        return finish("succeeded")
+                return finish(RunStatus.CANCELLED)
+        return finish(RunStatus.SUCCEEDED)
     except Exception as e:  # noqa: BLE001 - the run fails, the worker goes on
         log.warning("run %s failed: %s", run_id, failure_reason(e), exc_info=not isinstance(e, MemoryError))
-        return finish("failed", failure_reason(e))
+        return finish(RunStatus.FAILED, failure_reason(e))
     finally:
         stop.set()
         hb.join(timeout=5)
@@ -191,6 +195,29 @@ def _die_with_parent() -> None:
 
         libc = ctypes.CDLL(None, use_errno=True)
         libc.prctl(1, signal.SIGTERM, 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+def set_process_title(title: str, short: str | None = None) -> None:
+    """Name this process `title` in ``ps``/``top`` (its command line, /proc/<pid>/cmdline) and
+    `short` (default: `title`; at most 15 bytes are kept) as its command name (/proc/<pid>/comm).
+
+    The command line is rewritten by the `setproctitle` package; without it only the command
+    name is set (Linux ``prctl(PR_SET_NAME)``).  Call it from the main thread: the command
+    name is the calling thread's.  Anything unsupported is skipped silently: a title is a
+    convenience, never a reason for a worker to fail."""
+    try:
+        import setproctitle
+    except ImportError:
+        pass
+    else:
+        setproctitle.setproctitle(title)
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(15, (short or title).encode()[:15], 0, 0, 0)  # PR_SET_NAME
     except (OSError, AttributeError):
         pass
 
@@ -241,6 +268,8 @@ def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_sec
         return stopping.is_set()
 
     me = worker_id()
+    if threading.current_thread() is threading.main_thread():  # not a test's thread
+        set_process_title(f"smg worker {me}", "smg worker")
     backoff = Backoff()
     store = None
     while store is None and not should_stop():

@@ -197,7 +197,8 @@ def describe_validation_error(err: ValidationError) -> str:
     return "\n".join(lines)
 
 
-_UNION_TAGS = {"round", "rect_tube", "laminate_tube", "laminate_box", "matrix", "isotropic", "ply"}
+_UNION_TAGS = {"round", "rect_tube", "laminate_tube", "laminate_box", "matrix", "isotropic", "ply",
+               "named-space", "variables-space"}
 
 
 def check_section(sec, materials: dict, where: str) -> None:

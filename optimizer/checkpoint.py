@@ -53,7 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import ValidationError
 
-from .evaluation import objective_label
+from .quantities import objective_column
 from .spec import RunSpec
 
 __all__ = ["CheckpointError", "Checkpoint", "encode", "decode", "FORMAT", "VERSION"]
@@ -252,7 +252,7 @@ def _spec(data) -> RunSpec:
 def _history(data, spec: RunSpec) -> list[dict]:
     if not isinstance(data, list):
         _fail("history: expected a list of records")
-    labels = {objective_label(o) for o in spec.objectives}
+    labels = {objective_column(spec, o) for o in spec.objectives}
     keys = {*_RECORD_INTS, *_RECORD_FLOATS, "best"}
     for i, rec in enumerate(data):
         _fields(rec, f"history.{i}", keys)

@@ -29,25 +29,41 @@ from model import preset
 
 from . import checkpoint
 from .design_space import DesignSpace
-from .evaluation import Context, Evaluation, evaluate_chunk, objective_label, reference_key
+from .evaluation import Context, Evaluation, evaluate_chunk, reference_key
+from .named_space import NamedDesignSpace, base_design_of
+from .quantities import objective_column, quantity_label
+from .robot_evaluation import RobotContext, constraint_names, evaluate_robot_chunk
 from .spec import OBJECTIVES, RunSpec
 
-__all__ = ["SMGProblem", "OptimizationRun", "RunResult", "hypervolume_reference"]
+__all__ = ["DesignProblem", "SMGProblem", "OptimizationRun", "RunResult", "hypervolume_reference"]
 
 
-class SMGProblem(Problem):
-    """A pymoo Problem over a design space: one `_evaluate` call per population, the
-    evaluator batched inside (in fixed chunks, locally or on a Dask client)."""
+class DesignProblem(Problem):
+    """A pymoo Problem over a design space (the SMG's named spaces, or variables of any robot):
+    one `_evaluate` call per population, the evaluator batched inside (in fixed chunks, locally
+    or on a Dask client)."""
 
     def __init__(self, spec: RunSpec, client=None):
-        base = preset() if spec.base_design == "reference" else spec.base_design
-        self.space = DesignSpace(spec.design_space, base)
-        self.ctx = Context.build(spec, self.space)
         self.spec = spec
         self.client = client
-        n_con = 2 + int(spec.constraints.cycle_reachable) + int(spec.constraints.frequency_min_hz is not None)
+        if spec.by_variables:
+            self.space = NamedDesignSpace(spec.design_space, base_design_of(spec))
+            self.ctx = RobotContext.build(spec, self.space)
+            self.chunk_function = evaluate_robot_chunk
+            n_con = len(constraint_names(spec))
+        else:
+            base = preset() if spec.base_design == "reference" else spec.base_design
+            self.space = DesignSpace(spec.design_space, base)
+            self.ctx = Context.build(spec, self.space)
+            self.chunk_function = evaluate_chunk
+            n_con = 2 + int(spec.constraints.cycle_reachable) + int(spec.constraints.frequency_min_hz is not None)
         super().__init__(n_var=self.space.n_var, n_obj=len(spec.objectives), n_ieq_constr=n_con,
                          xl=self.space.xl, xu=self.space.xu, vtype=float)
+
+    def reference_value(self, o) -> float:
+        """The base design's value of an objective (its normalisation)."""
+        key = quantity_label(o) if self.spec.by_variables else reference_key(o)
+        return abs(self.ctx.reference[key]) if self.spec.by_variables else self.ctx.reference[key]
 
     def __getstate__(self):
         state = dict(self.__dict__)
@@ -59,16 +75,20 @@ class SMGProblem(Problem):
         size = self.spec.evaluation.chunk
         chunks = [x[i:i + size] for i in range(0, len(x), size)]
         if self.client is not None and len(chunks):
-            futures = self.client.map(evaluate_chunk, [self.ctx] * len(chunks), chunks, pure=False)
+            futures = self.client.map(self.chunk_function, [self.ctx] * len(chunks), chunks, pure=False)
             parts = self.client.gather(futures)
         else:
-            parts = [evaluate_chunk(self.ctx, c) for c in chunks]
+            parts = [self.chunk_function(self.ctx, c) for c in chunks]
         return Evaluation.concat(parts)
 
     def _evaluate(self, x, out, *args, **kwargs):
         ev = self.evaluate_population(x)
         out["F"] = ev.F
         out["G"] = ev.G
+
+
+#: the SMG's problem by its first name
+SMGProblem = DesignProblem
 
 
 class _Rounding(Repair):
@@ -104,16 +124,32 @@ class RunResult:
     extra: dict
     history: list[dict]
     hypervolume_reference: np.ndarray
+    #: (a design space by variables) each front member's complete design data, as `smg stiffness` reads it
+    designs: list[dict] | None = None
 
     def rows(self) -> list[dict]:
-        """One dict per front member: parameters, objectives, constraint values, sii."""
+        """One dict per front member: parameters, objectives, constraint values (and for the SMG's
+        spaces l2, l3 and sii)."""
         out = []
         for i, p in enumerate(self.parameters):
             r = {k: (float(v) if isinstance(v, (float, np.floating)) else v) for k, v in p.items()}
-            r["l2"], r["l3"] = float(self.extra["l2"][i]), float(self.extra["l3"][i])
+            if "l2" in self.extra:
+                r["l2"], r["l3"] = float(self.extra["l2"][i]), float(self.extra["l3"][i])
             r.update({k: float(v[i]) for k, v in self.values.items()})
             r.update({k: float(v[i]) for k, v in self.extra.items() if k not in ("l2", "l3")})
+            if self.designs is not None:
+                r["design"] = self.designs[i]
             out.append(r)
+        return out
+
+    def units(self) -> dict[str, str]:
+        """The unit of each objective and constraint column (a design space by variables)."""
+        from .quantities import quantity_label
+
+        out = {}
+        for o in list(self.spec.objectives) + list(self.spec.constraints.limits):
+            out[quantity_label(o)] = OBJECTIVES[o.name][0]
+        out.update({"cycle_ok_fraction": "1", "required_missed": "1"})
         return out
 
 
@@ -126,7 +162,7 @@ class OptimizationRun:
     history: list[dict] = field(default_factory=list)
 
     def __post_init__(self):
-        self.problem = SMGProblem(self.spec, self.client)
+        self.problem = DesignProblem(self.spec, self.client)
         a = self.spec.algorithm
         self.algorithm = NSGA2(
             pop_size=a.population,
@@ -189,10 +225,10 @@ class OptimizationRun:
         best = {}
         for j, o in enumerate(self.spec.objectives):
             if len(F):
-                ref = self.problem.ctx.reference[reference_key(o)]
-                best[objective_label(o)] = float(-OBJECTIVES[o.name][1] * F[:, j].min() * ref)
+                ref = self.problem.reference_value(o)
+                best[objective_column(self.spec, o)] = float(-OBJECTIVES[o.name][1] * F[:, j].min() * ref)
             else:
-                best[objective_label(o)] = None
+                best[objective_column(self.spec, o)] = None
         pop = self.algorithm.pop
         return {"generation": self.algorithm.n_gen - 1 if self.algorithm.n_gen else 0,
                 "evaluations": int(self.algorithm.evaluator.n_eval), "hypervolume": hv,
@@ -224,10 +260,17 @@ class OptimizationRun:
         ev = self.problem.evaluate_population(X) if len(X) else None
         params = self.problem.space.describe(X) if len(X) else []
         extra = dict(ev.extra) if ev is not None else {}
-        if len(X):
+        designs = None
+        if self.spec.by_variables:
+            space = self.problem.space
+            designs = [space.data_of(row) for row in space.repair(X)] if len(X) else []
+            for i, d in enumerate(designs):
+                if "name" in d:
+                    d["name"] = f"{self.spec.name}-front-{i + 1}"
+        elif len(X):
             from model import DesignBatch
 
             batch = DesignBatch.from_thesis_vectors(X[:, :5], self.problem.space.base)
             extra["l2"], extra["l3"] = batch.geometry.l2, batch.geometry.l3
         return RunResult(self.spec, X, F, params, ev.values if ev is not None else {}, extra, list(self.history),
-                         hypervolume_reference(self.spec))
+                         hypervolume_reference(self.spec), designs)

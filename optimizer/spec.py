@@ -13,19 +13,44 @@ from __future__ import annotations
 import copy
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
 
 from model.smg.design import SMGDesign
 
-__all__ = ["RunSpec", "ObjectiveSpec", "PRESETS", "resolve_spec", "run_spec_schema", "OBJECTIVES"]
+__all__ = ["RunSpec", "ObjectiveSpec", "LimitSpec", "VariableSpec", "NamedDesignSpaceSpec", "RequiredWorkspaceSpec",
+           "PRESETS", "resolve_spec", "run_spec_schema", "OBJECTIVES", "QUANTITY_MODES", "THESIS_OBJECTIVES"]
 
-#: objective name → (unit, sense) ; sense +1 maximised, −1 minimised
+#: objective name → (unit, sense) ; sense +1 maximised, −1 minimised.  The first five are the
+#: SMG thesis space's; every one is available on a design space by variables (any robot), where
+#: each can also be a constraint (`constraints.limits`).  See optimizer.quantities for how each
+#: is computed.
 OBJECTIVES = {
     "kappa_t": ("N", +1),
     "kappa_r": ("N·m", +1),
     "mass": ("kg", -1),
     "frequency": ("Hz", +1),
     "workspace": ("m³", +1),
+    "lambda_min_k22": ("N/m", +1),
+    "lambda_min_k11": ("N·m/rad", +1),
+    "deflection": ("µm", -1),
+    "moving_mass": ("kg", -1),
+    "member_mass": ("kg", -1),
+    "peak_torque": ("N·m or N", -1),
+    "peak_power": ("W", -1),
+    "condition_number": ("1", -1),
+    "footprint": ("m", -1),
+}
+#: the thesis space's objectives (the others need a design space by variables)
+THESIS_OBJECTIVES = ("kappa_t", "kappa_r", "mass", "frequency", "workspace")
+_THESIS_MODES = ("pose", "cycle_min", "cycle_mean")
+#: the modes each quantity has: at the reference pose, or reduced over the test cycle
+QUANTITY_MODES = {
+    **{k: ("pose", "cycle_min", "cycle_mean") for k in ("kappa_t", "kappa_r", "lambda_min_k22", "lambda_min_k11",
+                                                        "frequency")},
+    "deflection": ("pose", "cycle_max", "cycle_mean"),
+    **{k: ("pose",) for k in ("mass", "moving_mass", "member_mass", "workspace", "footprint")},
+    **{k: ("cycle_max",) for k in ("peak_torque", "peak_power")},
+    "condition_number": ("pose", "cycle_max"),
 }
 
 _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
@@ -42,12 +67,157 @@ class _M(BaseModel):
     model_config = _STRICT
 
 
-class ObjectiveSpec(_M):
-    """One objective; `mode` for κ and the frequency: at the reference pose, or the
-    minimum / mean over the test cycle (evaluation.samples instants)."""
+Wrench = Annotated[list[Annotated[float, Field(allow_inf_nan=False)]], Field(min_length=6, max_length=6)]
 
-    name: Literal["kappa_t", "kappa_r", "mass", "frequency", "workspace"]
-    mode: Literal["pose", "cycle_min", "cycle_mean"] = "pose"
+
+class ObjectiveSpec(_M):
+    """One objective (or, with `min`/`max` in `constraints.limits`, a constraint); `mode`: at the
+    reference pose, or the minimum / maximum / mean over the test cycle (evaluation.samples
+    instants), as the quantity has them (`QUANTITY_MODES`; the cycle-only ones default to
+    cycle_max).  `wrench` [n; f] (N·m, N) at the TCP for the deflection (default 100 N along +Z,
+    the direction of gravity)."""
+
+    name: Literal[tuple(OBJECTIVES)]  # type: ignore[valid-type]
+    mode: Literal["pose", "cycle_min", "cycle_max", "cycle_mean"] | None = None
+    wrench: Wrench | None = None
+
+    @model_validator(mode="after")
+    def _mode_known(self):
+        modes = QUANTITY_MODES[self.name]
+        legacy = self.name in THESIS_OBJECTIVES and self.mode in _THESIS_MODES  # (checked by RunSpec)
+        if self.mode is None:
+            object.__setattr__(self, "mode", modes[0])
+        elif self.mode not in modes and not legacy:
+            raise ValueError(f"mode: {self.name} has the modes {', '.join(modes)}, not {self.mode!r}")
+        if self.wrench is not None and self.name != "deflection":
+            raise ValueError("wrench: only the deflection is computed under a given wrench")
+        if self.wrench is not None and not any(self.wrench):
+            raise ValueError("wrench: a zero wrench deflects nothing")
+        return self
+
+
+class LimitSpec(ObjectiveSpec):
+    """A quantity of the objective library used as a constraint: its value (in its natural unit,
+    `OBJECTIVES`) must stay ≥ `min` and/or ≤ `max`."""
+
+    min: Annotated[float, Field(allow_inf_nan=False)] | None = None
+    max: Annotated[float, Field(allow_inf_nan=False)] | None = None
+
+    @model_validator(mode="after")
+    def _a_bound(self):
+        if self.min is None and self.max is None:
+            raise ValueError("a limit needs `min` or `max`")
+        if self.min is not None and self.max is not None and not self.min <= self.max:
+            raise ValueError(f"min {self.min} is above max {self.max}")
+        return self
+
+
+JSONValue = float | int | str | bool | None | list | dict
+
+
+class VariableSpec(_M):
+    """One design variable: the field it sets (`path`, dotted into the base design's data, list
+    indices as numbers: ``geometry.upper_arm``, ``forearm.section.diameter``,
+    ``parameters.L``), or several tied to one value (`paths`: symmetric limbs); and exactly one of
+    `bounds` (a real interval), `integer` (an integer interval) or `choices` (a set of JSON values:
+    a layup, a construction preset).  `name`: its column in the front (default: the path)."""
+
+    path: Annotated[str, Field(min_length=1, max_length=300)] | None = None
+    paths: Annotated[list[Annotated[str, Field(min_length=1, max_length=300)]],
+                     Field(min_length=1, max_length=64)] | None = None
+    name: Annotated[str, Field(min_length=1, max_length=100)] | None = None
+    bounds: Bounds | None = None
+    integer: IntBounds | None = None
+    choices: Annotated[list[JSONValue], Field(min_length=1, max_length=256)] | None = None
+
+    @model_validator(mode="after")
+    def _one_kind(self):
+        if (self.path is None) == (self.paths is None):
+            raise ValueError("a variable sets either `path` or `paths` (tied fields)")
+        kinds = [k for k in ("bounds", "integer", "choices") if getattr(self, k) is not None]
+        if len(kinds) != 1:
+            raise ValueError("a variable has exactly one of `bounds`, `integer` or `choices`")
+        if self.bounds is not None:
+            lo, hi = self.bounds
+            if not lo < hi:
+                raise ValueError(f"bounds: lower bound {lo} must be below the upper bound {hi}")
+            if not _spans(lo, hi):
+                raise ValueError(f"bounds: [{lo}, {hi}] must span more than rounding")
+        if self.integer is not None and not self.integer[0] <= self.integer[1]:
+            raise ValueError(f"integer: lower bound {self.integer[0]} above the upper bound {self.integer[1]}")
+        return self
+
+    @property
+    def targets(self) -> list[str]:
+        return [self.path] if self.path is not None else list(self.paths)
+
+    @property
+    def label(self) -> str:
+        return self.name or self.targets[0]
+
+
+class NamedDesignSpaceSpec(_M):
+    """A design space by variables: fields of the base design's data (any robot)."""
+
+    variables: Annotated[list[VariableSpec], Field(min_length=1, max_length=64)]
+
+    @model_validator(mode="after")
+    def _distinct(self):
+        labels = [v.label for v in self.variables]
+        if len(set(labels)) != len(labels):
+            raise ValueError("variables: two variables have the same name")
+        targets = [t for v in self.variables for t in v.targets]
+        if len(set(targets)) != len(targets):
+            raise ValueError("variables: a field is set by two variables")
+        return self
+
+
+Point3 = Annotated[list[Annotated[float, Field(allow_inf_nan=False)]], Field(min_length=3, max_length=3)]
+
+
+class CylinderSpec(_M):
+    """A vertical cylinder about (x, y) = centre, of `radius`, from z[0] to z[1] (m)."""
+
+    radius: Annotated[float, Field(gt=0, allow_inf_nan=False)]
+    z: Bounds
+    centre: Annotated[list[Annotated[float, Field(allow_inf_nan=False)]],
+                      Field(min_length=2, max_length=2)] = Field(default_factory=lambda: [0.0, 0.0])
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if not self.z[0] < self.z[1]:
+            raise ValueError(f"z: {self.z[0]} must be below {self.z[1]}")
+        return self
+
+
+class BoxSpec(_M):
+    """An axis-aligned box from `lo` to `hi` (m)."""
+
+    lo: Point3
+    hi: Point3
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if not all(a < b for a, b in zip(self.lo, self.hi)):
+            raise ValueError("lo: every coordinate must be below hi's")
+        return self
+
+
+class RequiredWorkspaceSpec(_M):
+    """A region every point of which the TCP must reach at the reference orientation, within the
+    joints' ranges (for the Delta, its upper-arm limits −40°…90° and the bars' skew limit): one
+    of `cylinder` or `box`, checked at `points` per dimension of a grid over it (its surface and
+    inside); the constraint is the fraction of points missed."""
+
+    cylinder: CylinderSpec | None = None
+    box: BoxSpec | None = None
+    points: Annotated[int, Field(ge=2, le=24)] = 5
+
+    @model_validator(mode="after")
+    def _one(self):
+        if (self.cylinder is None) == (self.box is None):
+            raise ValueError("a required workspace is one `cylinder` or one `box`")
+        return self
 
 
 class ConstructionSpace(_M):
@@ -122,6 +292,9 @@ class ConstraintSpec(_M):
     workspace_min_ratio: Annotated[float, Field(ge=0)] | None = 0.9
     workspace_min_m3: Annotated[float, Field(ge=0)] | None = None
     frequency_min_hz: Annotated[float, Field(gt=0)] | None = None
+    #: (a design space by variables only) library quantities bounded, and a required workspace
+    limits: Annotated[list[LimitSpec], Field(max_length=16)] = Field(default_factory=list)
+    required_workspace: RequiredWorkspaceSpec | None = None
 
 
 class AlgorithmSpec(_M):
@@ -155,12 +328,23 @@ class EvaluationSpec(_M):
         return data
 
 
+def _space_kind(v) -> str:
+    """A design space by variables has `variables`; the SMG's named spaces do not."""
+    has = ("variables" in v) if isinstance(v, dict) else isinstance(v, NamedDesignSpaceSpec)
+    return "variables-space" if has else "named-space"
+
+
 class RunSpec(_M):
     """A complete optimisation run."""
 
     name: Annotated[str, Field(max_length=200)] = "run"
     base_design: SMGDesign | Literal["reference"] = "reference"
-    design_space: DesignSpaceSpec = Field(default_factory=DesignSpaceSpec)
+    #: the base design of a design space by variables: a preset name (any robot) or its data
+    #: (an SMG or Delta interchange file, or a general description); default the SMG base_design
+    robot: Annotated[str, Field(max_length=100)] | dict | None = None
+    design_space: Annotated[Annotated[DesignSpaceSpec, Tag("named-space")]
+                            | Annotated[NamedDesignSpaceSpec, Tag("variables-space")],
+                            Discriminator(_space_kind)] = Field(default_factory=DesignSpaceSpec)
     objectives: Annotated[list[ObjectiveSpec], Field(min_length=1, max_length=5)] = Field(
         default_factory=lambda: [ObjectiveSpec(name="kappa_t"), ObjectiveSpec(name="kappa_r")])
     constraints: ConstraintSpec = Field(default_factory=ConstraintSpec)
@@ -169,15 +353,50 @@ class RunSpec(_M):
     checkpoint_every: Annotated[int, Field(ge=1)] = 10
     hypervolume_reference: list[float] | None = None
 
+    @property
+    def by_variables(self) -> bool:
+        """Whether the design space is given by variables (any robot) rather than the SMG's named spaces."""
+        return isinstance(self.design_space, NamedDesignSpaceSpec)
+
+    @model_validator(mode="after")
+    def _variables_exist(self):
+        if self.by_variables:
+            from .named_space import NamedDesignSpace, base_design_of
+
+            NamedDesignSpace(self.design_space, base_design_of(self))  # paths and choices (ValueError)
+        return self
+
+    @model_validator(mode="after")
+    def _modes_known(self):
+        if self.by_variables:
+            for where, items in (("objectives", self.objectives), ("constraints.limits", self.constraints.limits)):
+                for i, o in enumerate(items):
+                    modes = QUANTITY_MODES[o.name]
+                    if o.mode not in modes:
+                        raise ValueError(f"{where}.{i}.mode: {o.name} has the modes {', '.join(modes)}, "
+                                         f"not {o.mode!r}")
+        return self
+
     @model_validator(mode="after")
     def _unique_objectives(self):
-        keys = [(o.name, o.mode) for o in self.objectives]
+        keys = [(o.name, o.mode, tuple(o.wrench or ())) for o in self.objectives]
         if len(set(keys)) != len(keys):
             raise ValueError("objectives: the same objective is listed twice")
         if self.hypervolume_reference is not None and len(self.hypervolume_reference) != len(self.objectives):
             raise ValueError("hypervolume_reference: one value per objective")
-        if self.design_space.kind == "thesis+constructions":
-            self._materials_known()
+        if not self.by_variables:
+            for i, o in enumerate(self.objectives):
+                if o.name not in THESIS_OBJECTIVES or o.mode == "cycle_max":
+                    raise ValueError(f"objectives.{i}: {o.name} ({o.mode}) needs a design space by variables "
+                                     f"(design_space.variables); the SMG's named spaces have "
+                                     f"{', '.join(THESIS_OBJECTIVES)} at the pose, cycle_min or cycle_mean")
+            if self.constraints.limits or self.constraints.required_workspace is not None:
+                raise ValueError("constraints: limits and a required workspace need a design space by variables")
+            if self.robot is not None:
+                raise ValueError("robot: the SMG's named design spaces take `base_design`; `robot` is the base "
+                                 "of a design space by variables")
+            if self.design_space.kind == "thesis+constructions":
+                self._materials_known()
         return self
 
     def _materials_known(self) -> None:
@@ -219,6 +438,52 @@ PRESETS: dict[str, dict] = {
         "design_space": {"kind": "thesis+constructions"},
         "objectives": [{"name": "kappa_t"}, {"name": "kappa_r"}, {"name": "mass"}],
         "algorithm": {"population": 100, "generations": 200, "seed": 1},
+    },
+    # The Delta study: the cycle-worst κ_t and the lowest frequency up, the moving mass down, over the
+    # lengths, the bars' diameter and layup and the upper arms' section; every design must reach a
+    # vertical cylinder (r 0.4 m, z 0.6–0.9 m: the reference Delta does, with its upper arms within
+    # −40°…90°), its cycle, and stay within a member-mass budget.
+    "delta": {
+        "name": "delta",
+        "robot": "delta-reference",
+        "design_space": {"variables": [
+            {"path": "geometry.upper_arm", "bounds": [0.25, 0.45]},
+            {"path": "geometry.forearm", "bounds": [0.65, 1.0]},
+            {"path": "geometry.base_radius", "bounds": [0.15, 0.3]},
+            {"path": "forearm.section.diameter", "bounds": [0.012, 0.03]},
+            {"path": "forearm.section.layup", "choices": [[0, 0, 0, 0], [0, 45, -45, 0], [0, 90, 90, 0]]},
+            {"path": "upper_arm.section.depth_p", "bounds": [0.03, 0.08]},
+            {"path": "upper_arm.section.width_n", "bounds": [0.02, 0.05]},
+            {"path": "upper_arm.section.wall", "bounds": [0.0015, 0.005]},
+        ]},
+        "objectives": [{"name": "kappa_t", "mode": "cycle_min"}, {"name": "frequency", "mode": "pose"},
+                       {"name": "moving_mass"}],
+        "constraints": {"cycle_reachable": True,
+                        "required_workspace": {"cylinder": {"radius": 0.4, "z": [0.6, 0.9]}, "points": 4},
+                        "limits": [{"name": "member_mass", "max": 3.0}]},
+        "algorithm": {"population": 100, "generations": 200, "seed": 1},
+        "evaluation": {"samples": 16},
+    },
+    # The Orthoglide-type robot written as data: its leg length and section, the same three objectives,
+    # a 0.1 m cube about its reference point to be reached and a member-mass budget.
+    "orthoglide": {
+        "name": "orthoglide",
+        "robot": "orthoglide-reference",
+        "design_space": {"variables": [
+            {"path": "parameters.L", "bounds": [0.25, 0.4]},
+            {"path": "parameters.s", "bounds": [0.05, 0.12]},
+            {"path": "sections.leg.width_n", "bounds": [0.012, 0.04]},
+            {"path": "sections.leg.depth_p", "bounds": [0.015, 0.05]},
+            {"path": "sections.leg.wall", "bounds": [0.001, 0.004]},
+        ]},
+        "objectives": [{"name": "kappa_t", "mode": "cycle_min"}, {"name": "frequency", "mode": "pose"},
+                       {"name": "moving_mass"}],
+        "constraints": {"cycle_reachable": True,
+                        "required_workspace": {"box": {"lo": [-0.05, -0.05, -0.05], "hi": [0.05, 0.05, 0.05]},
+                                               "points": 3},
+                        "limits": [{"name": "member_mass", "max": 2.0}]},
+        "algorithm": {"population": 100, "generations": 100, "seed": 1},
+        "evaluation": {"samples": 16},
     },
 }
 

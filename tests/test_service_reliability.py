@@ -141,7 +141,7 @@ def test_serve_restarts_a_dead_worker_and_the_client_commands_work(tmp_path):
             kids = set()
             for k in _children(server.pid):
                 with open(f"/proc/{k}/cmdline", "rb") as fh:
-                    if b"spawn_main" in fh.read():
+                    if fh.read().startswith(b"smg worker"):
                         kids.add(k)
             return kids
 

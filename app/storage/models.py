@@ -3,11 +3,51 @@
 from __future__ import annotations
 
 from datetime import datetime
+from enum import StrEnum
 
 from sqlalchemy import JSON, DateTime, Float, ForeignKey, Integer, LargeBinary, String, Text, UniqueConstraint
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
+from sqlalchemy.types import TypeDecorator
 
-STATUSES = ("queued", "running", "succeeded", "failed", "cancelled")
+__all__ = ["RunStatus", "STATUSES", "TERMINAL", "Base", "Run", "GenerationRecord", "FrontMember", "ServiceProbe",
+           "Checkpoint"]
+
+
+class RunStatus(StrEnum):
+    """A run's status, the one list the store, the API, the workers and the CLI share.
+
+    A `StrEnum`: each member *is* its string (``RunStatus.QUEUED == "queued"``), so JSON
+    answers, stored rows and clients see the same plain words as before."""
+
+    QUEUED = "queued"
+    RUNNING = "running"
+    SUCCEEDED = "succeeded"
+    FAILED = "failed"
+    CANCELLED = "cancelled"
+
+    @property
+    def terminal(self) -> bool:
+        """Whether the run is over (no worker will touch it again)."""
+        return self in TERMINAL
+
+
+STATUSES = tuple(RunStatus)
+#: the statuses a run ends in
+TERMINAL = frozenset({RunStatus.SUCCEEDED, RunStatus.FAILED, RunStatus.CANCELLED})
+
+
+class _Status(TypeDecorator):
+    """The status column: stored as its plain string (the schema is unchanged), read back
+    as a `RunStatus`."""
+
+    impl = String(16)
+    cache_ok = True
+
+    def process_bind_param(self, value, dialect):
+        return None if value is None else RunStatus(value).value
+
+    def process_result_value(self, value, dialect):
+        return None if value is None else RunStatus(value)
 
 
 class Base(DeclarativeBase):
@@ -19,7 +59,7 @@ class Run(Base):
 
     id: Mapped[str] = mapped_column(String(36), primary_key=True)
     name: Mapped[str] = mapped_column(String(200))
-    status: Mapped[str] = mapped_column(String(16), index=True)
+    status: Mapped[RunStatus] = mapped_column(_Status(), index=True)
     spec: Mapped[dict] = mapped_column(JSON)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True))
     started_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)

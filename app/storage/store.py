@@ -37,13 +37,12 @@ from sqlalchemy import and_, create_engine, delete, event, func, make_url, or_, 
 from sqlalchemy.exc import ArgumentError, DBAPIError, NoSuchModuleError, SQLAlchemyError
 from sqlalchemy.orm import Session, sessionmaker
 
-from .models import Checkpoint, FrontMember, GenerationRecord, Run, ServiceProbe
+from .models import TERMINAL, Checkpoint, FrontMember, GenerationRecord, Run, RunStatus, ServiceProbe
 
 __all__ = ["RunStore", "SQLStore", "RunInfo", "Claim", "open_store", "now_utc", "DEFAULT_DB", "StorageUnavailable",
-           "QueueFull", "RECORDED", "CANCEL", "LOST", "MAX_ATTEMPTS"]
+           "QueueFull", "RECORDED", "CANCEL", "LOST", "MAX_ATTEMPTS", "RunStatus", "TERMINAL"]
 
 DEFAULT_DB = "sqlite:///smg-runs.sqlite"
-TERMINAL = ("succeeded", "failed", "cancelled")
 MAX_ATTEMPTS = 3
 #: outcomes of `record_generation`
 RECORDED, CANCEL, LOST = "recorded", "cancel", "lost"
@@ -103,7 +102,7 @@ def _aware(t: datetime | None) -> datetime | None:
 class RunInfo:
     id: str
     name: str
-    status: str
+    status: RunStatus
     generation: int
     generations: int
     evaluations: int
@@ -134,7 +133,7 @@ _INFO_COLUMNS = ("id", "name", "status", "generation", "generations", "evaluatio
 
 def _info(r) -> RunInfo:
     iso = lambda t: _aware(t).isoformat() if t is not None else None  # noqa: E731
-    return RunInfo(r.id, r.name, r.status, r.generation, r.generations, r.evaluations, r.hypervolume,
+    return RunInfo(r.id, r.name, RunStatus(r.status), r.generation, r.generations, r.evaluations, r.hypervolume,
                    iso(r.created_at), iso(r.started_at), iso(r.finished_at), iso(r.updated_at), r.error,
                    r.attempts, r.worker, bool(r.cancel_requested))
 
@@ -152,10 +151,11 @@ class RunStore(abc.ABC):
     def get_run(self, run_id: str) -> RunInfo | None: ...
 
     @abc.abstractmethod
-    def list_runs(self, status: str | None = None, offset: int = 0, limit: int = 50) -> tuple[list[RunInfo], int]: ...
+    def list_runs(self, status: RunStatus | None = None, offset: int = 0,
+                  limit: int = 50) -> tuple[list[RunInfo], int]: ...
 
     @abc.abstractmethod
-    def count(self, status: str) -> int: ...
+    def count(self, status: RunStatus) -> int: ...
 
     @abc.abstractmethod
     def request_cancel(self, run_id: str) -> RunInfo | None: ...
@@ -176,7 +176,8 @@ class RunStore(abc.ABC):
         """RECORDED, CANCEL (recorded, and a cancel was asked) or LOST (not ours any more)."""
 
     @abc.abstractmethod
-    def finish(self, run_id: str, worker: str, status: str, error: str | None = None) -> bool: ...
+    def finish(self, run_id: str, worker: str, status: RunStatus, error: str | None = None) -> bool:
+        """End a run this worker holds with a final status (one of TERMINAL)."""
 
     @abc.abstractmethod
     def release(self, run_id: str, worker: str) -> bool: ...
@@ -287,14 +288,14 @@ class SQLStore(RunStore):
     def create_run(self, spec: dict, name: str, generations: int, max_queued: int | None = None,
                    max_runs: int | None = None) -> RunInfo:
         t = now_utc()
-        run = Run(id=str(uuid.uuid4()), name=name[:200], status="queued", spec=spec, created_at=t, updated_at=t,
+        run = Run(id=str(uuid.uuid4()), name=name[:200], status=RunStatus.QUEUED, spec=spec, created_at=t, updated_at=t,
                   generation=0, generations=generations, evaluations=0, attempts=0, cancel_requested=0)
         with self._tx() as s:
             if max_queued is not None or max_runs is not None:
                 if not self.sqlite:  # SQLite's BEGIN IMMEDIATE already serialises the writers
                     s.execute(text("SELECT pg_advisory_xact_lock(724701)"))
             if max_queued is not None:
-                queued = s.scalar(select(func.count()).select_from(Run).where(Run.status == "queued"))
+                queued = s.scalar(select(func.count()).select_from(Run).where(Run.status == RunStatus.QUEUED))
                 if queued >= max_queued:
                     raise QueueFull(f"the queue is full ({max_queued} queued runs); try again later")
             if max_runs is not None and s.scalar(select(func.count()).select_from(Run)) >= max_runs:
@@ -316,7 +317,7 @@ class SQLStore(RunStore):
             return dict(r.spec) if r is not None else None
 
     @_translated
-    def list_runs(self, status=None, offset=0, limit=50):
+    def list_runs(self, status: RunStatus | None = None, offset: int = 0, limit: int = 50):
         # the listed columns only: never the specs, which may be large
         q = select(*[getattr(Run, k) for k in _INFO_COLUMNS])
         c = select(func.count()).select_from(Run)
@@ -329,7 +330,7 @@ class SQLStore(RunStore):
         return [_info(SimpleNamespace(**dict(zip(_INFO_COLUMNS, r)))) for r in rows], total
 
     @_translated
-    def count(self, status: str) -> int:
+    def count(self, status: RunStatus) -> int:
         with self._read() as s:
             return int(s.scalar(select(func.count()).select_from(Run).where(Run.status == status)))
 
@@ -339,9 +340,9 @@ class SQLStore(RunStore):
             r = self._get(s, run_id)
             if r is None:
                 return None
-            if r.status == "queued":
-                r.status, r.finished_at = "cancelled", now_utc()
-            elif r.status == "running":
+            if r.status == RunStatus.QUEUED:
+                r.status, r.finished_at = RunStatus.CANCELLED, now_utc()
+            elif r.status == RunStatus.RUNNING:
                 r.cancel_requested = 1
             r.updated_at = now_utc()
             return _info(r)
@@ -364,7 +365,7 @@ class SQLStore(RunStore):
 
     @staticmethod
     def _give_up(r: Run, t: datetime) -> None:
-        r.status, r.finished_at, r.updated_at = "failed", t, t
+        r.status, r.finished_at, r.updated_at = RunStatus.FAILED, t, t
         r.worker, r.lease_expires_at, r.cancel_requested = None, None, 0
         r.error = (f"not retried: its worker stopped without finishing it {r.attempts} times (killed, or out "
                    f"of memory?), the last time at generation {r.generation}")
@@ -375,20 +376,20 @@ class SQLStore(RunStore):
         with self._tx() as s:
             while True:
                 q = (select(Run)
-                     .where(or_(Run.status == "queued",
-                                and_(Run.status == "running", Run.lease_expires_at < t)))
+                     .where(or_(Run.status == RunStatus.QUEUED,
+                                and_(Run.status == RunStatus.RUNNING, Run.lease_expires_at < t)))
                      .order_by(Run.created_at, Run.id).limit(1))
                 if not self.sqlite:
                     q = q.with_for_update(skip_locked=True)
                 r = s.scalars(q).first()
                 if r is None:
                     return None
-                if r.status == "running" and r.attempts >= max_attempts:
+                if r.status == RunStatus.RUNNING and r.attempts >= max_attempts:
                     self._give_up(r, t)  # it took its worker down every time: the next run's turn
                     s.flush()
                     continue
                 break
-            r.status, r.worker = "running", worker
+            r.status, r.worker = RunStatus.RUNNING, worker
             r.lease_expires_at = t + timedelta(seconds=lease_seconds)
             r.attempts += 1
             r.started_at = r.started_at or t
@@ -402,10 +403,10 @@ class SQLStore(RunStore):
         r = self._get(s, run_id)
         if r is None or r.worker != worker:
             return None
-        if r.status == "queued":  # reaped, not claimed by anyone since: this worker is alive
-            r.status = "running"
+        if r.status == RunStatus.QUEUED:  # reaped, not claimed by anyone since: this worker is alive
+            r.status = RunStatus.RUNNING
             return r
-        return r if r.status == "running" else None
+        return r if r.status == RunStatus.RUNNING else None
 
     @_translated
     def heartbeat(self, run_id: str, worker: str, lease_seconds: float) -> bool:
@@ -443,9 +444,10 @@ class SQLStore(RunStore):
             return CANCEL if r.cancel_requested else RECORDED
 
     @_translated
-    def finish(self, run_id: str, worker: str, status: str, error: str | None = None) -> bool:
+    def finish(self, run_id: str, worker: str, status: RunStatus, error: str | None = None) -> bool:
         if status not in TERMINAL:
             raise ValueError(f"finish: {status!r} is not a final status")
+        status = RunStatus(status)
         with self._tx() as s:
             r = self._owned(s, run_id, worker)
             if r is None:
@@ -462,7 +464,7 @@ class SQLStore(RunStore):
             r = self._owned(s, run_id, worker)
             if r is None:
                 return False
-            r.status, r.worker, r.lease_expires_at, r.updated_at = "queued", None, None, now_utc()
+            r.status, r.worker, r.lease_expires_at, r.updated_at = RunStatus.QUEUED, None, None, now_utc()
             r.attempts = max(r.attempts - 1, 0)
             return True
 
@@ -472,13 +474,13 @@ class SQLStore(RunStore):
         once they have taken their worker down `max_attempts` times."""
         t = now_utc()
         with self._tx() as s:
-            expired = and_(Run.status == "running", Run.lease_expires_at < t)
+            expired = and_(Run.status == RunStatus.RUNNING, Run.lease_expires_at < t)
             for r in s.scalars(select(Run).where(expired, Run.attempts >= max_attempts)).all():
                 self._give_up(r, t)
             s.flush()
             # the worker is kept: if it is alive after all (its store was unreachable), it takes the
             # run back at its next write without using up an attempt; otherwise the next claim does
-            res = s.execute(update(Run).where(expired).values(status="queued", updated_at=t))
+            res = s.execute(update(Run).where(expired).values(status=RunStatus.QUEUED, updated_at=t))
             return int(res.rowcount or 0)
 
     @_translated

@@ -4,6 +4,8 @@ and the Euler–Bernoulli length scaling."""
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from ..springs import free_free_from_clamped
@@ -20,8 +22,22 @@ __all__ = ["section_properties", "section_laminate", "section_matrix", "length_s
 
 
 def section_laminate(section, materials) -> Laminate:
-    """CLT of a laminate section's wall (`laminate_tube`, `laminate_box`)."""
-    return laminate(np.array(section.layup, dtype=float), PlyArrays.from_material(materials[section.material]))
+    """CLT of a laminate section's wall (`laminate_tube`, `laminate_box`); computed once per
+    (layup, ply material) and shared (a population's members vary in size far more than in layup)."""
+    m = materials[section.material]
+    return _laminate_of(tuple(float(a) for a in section.layup), m.model_dump_json())
+
+
+@lru_cache(maxsize=4096)
+def _laminate_of(layup: tuple, material_json: str) -> Laminate:
+    from ..parts import PlyMaterial
+
+    ply = PlyArrays.from_material(PlyMaterial.model_validate_json(material_json))
+    lam = laminate(np.array(layup, dtype=float), ply)
+    for v in vars(lam).values():  # shared between callers: read-only
+        if isinstance(v, np.ndarray):
+            v.flags.writeable = False
+    return lam
 
 
 def section_properties(section, materials) -> SectionProperties:

@@ -1,0 +1,290 @@
+"""The objective and constraint library: every quantity of a population of designs of one robot
+family, in its natural unit, each usable as an objective or as a limit (`optimizer.spec.OBJECTIVES`
+gives units and senses, `QUANTITY_MODES` the modes).
+
+* κ_t (N), κ_r (N·m), λ_min(K22) (N/m), λ_min(K11) (N·m/rad): the indices of the 6×6 at the TCP
+  (MODEL.md §5, thesis (3.42)–(3.49)) at the reference pose, or their minimum / mean over the test
+  cycle (MODEL.md §7, `evaluation.samples` instants, the evaluable ones);
+* deflection (µm): |δ| of the TCP under a wrench w at it, δ the translation of ``u = K⁻¹ w``
+  (default w: 100 N along +Z, gravity's direction), at the pose or worst / mean over the cycle;
+* frequency (Hz): the lowest natural frequency (massless members), pose or cycle minimum / mean;
+* moving_mass (kg): every body and member that moves (all but the ground and members between
+  two grounded points); member_mass (kg): every flexible member (mass per length × length);
+* workspace (m³): the family's workspace volume (the SMG's of MODEL.md §8, the Delta's within its
+  joint limits, a description's within its joints' ranges, on a grid);
+* peak_torque (N·m for revolute, N for prismatic actuators) and peak_power (W): the largest
+  |τ_a| and |τ_a q̇_a| over the actuators and the cycle, by rigid-body inverse dynamics with
+  gravity (`model.robot.dynamics`, virtual power);
+* condition_number (1): of the translational actuation Jacobian A (q̇_a = A ẋ, the columns of
+  the TCP's x, y, z rates): σ_max/σ_min, at the pose or worst over the cycle (dimensionally
+  homogeneous when the actuators are all revolute or all prismatic);
+* footprint (m): the installation radius, the largest horizontal distance from the Z axis of a
+  point where the robot is fixed to the ground.
+
+Constraint quantities: `pose_ok` (the reference pose evaluable), `cycle_ok_fraction`, and
+`required_missed` (the fraction of a required workspace's points not reached).
+Families use their own fast paths where they have one (`model.robots`).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from model.delta.design import DeltaDesign
+from model.robot.description import RobotDescription
+from model.robots import as_description, frequencies, stiffness
+from model.smg.design import SMGDesign
+
+from .spec import RequiredWorkspaceSpec
+
+__all__ = ["quantity_label", "population_quantities", "required_points", "DEFAULT_WRENCH"]
+
+#: the deflection's default load: 100 N along +Z (gravity's direction; MODEL.md §1), no moment
+DEFAULT_WRENCH = (0.0, 0.0, 0.0, 0.0, 0.0, 100.0)
+
+
+def quantity_label(o) -> str:
+    """The column of a quantity: its name for one-mode quantities, name_mode otherwise, and the
+    wrench (N·m, N) for a deflection under a non-default one."""
+    from .spec import QUANTITY_MODES
+
+    label = o.name if len(QUANTITY_MODES[o.name]) == 1 else f"{o.name}_{o.mode}"
+    if o.name == "deflection" and o.wrench is not None and tuple(o.wrench) != DEFAULT_WRENCH:
+        label += "[" + ",".join(f"{w:g}" for w in o.wrench) + "]"
+    return label
+
+
+def _reduce(values, ok, how):
+    vals = np.where(ok, values, np.nan)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return {"cycle_min": np.nanmin, "cycle_max": np.nanmax, "cycle_mean": np.nanmean}[how](vals, axis=-1)
+
+
+def required_points(req: RequiredWorkspaceSpec) -> np.ndarray:
+    """The points (m, 3) at which a required workspace is checked: a grid of `points` per
+    dimension over the box, or over the cylinder in (r, angle, z) with its axis, rim and inside."""
+    n = req.points
+    if req.box is not None:
+        axes = [np.linspace(lo, hi, n) for lo, hi in zip(req.box.lo, req.box.hi)]
+        return np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+    c = req.cylinder
+    zs = np.linspace(c.z[0], c.z[1], n)
+    pts = [[c.centre[0], c.centre[1], z] for z in zs]
+    for r in np.linspace(0.0, c.radius, n)[1:]:
+        for a in np.linspace(0.0, 2 * np.pi, 4 * n, endpoint=False):
+            for z in zs:
+                pts.append([c.centre[0] + r * np.cos(a), c.centre[1] + r * np.sin(a), z])
+    return np.array(pts)
+
+
+def _delta_stiffness(batch, cycle=None):
+    from model.delta import delta_stiffness
+
+    return delta_stiffness(batch, cycle=cycle)
+
+
+def _delta_frequencies(batch, cycle=None):
+    from model.delta import delta_frequencies
+
+    return delta_frequencies(batch, cycle=cycle)
+
+
+def _family(designs):
+    first = designs[0]
+    for kind in (SMGDesign, DeltaDesign, RobotDescription):
+        if isinstance(first, kind):
+            return kind
+    raise TypeError(f"not a robot design: {type(first).__name__}")
+
+
+def _compiled(designs, cache: dict):
+    if "compiled" not in cache:
+        from model.robot import compile_robot
+
+        cache["compiled"] = compile_robot([as_description(d) for d in designs])
+    return cache["compiled"]
+
+
+def _masses(designs, family, cache) -> tuple[np.ndarray, np.ndarray]:
+    """(moving mass, member mass) (kg) of each design."""
+    if family is DeltaDesign:  # as model.delta.analysis.delta_moving_mass, over the batch
+        b = cache["delta_batch"]
+        members = 3 * b.arm.mass_per_length * b.geometry.upper_arm + 6 * b.bar.mass_per_length * b.geometry.forearm
+        return 3 * b.elbow_mass + b.platform_mass + members, members
+    if family is SMGDesign:
+        from model.smg.constructions import moving_mass
+
+        m = [moving_mass(d) for d in designs]
+        return np.array([x["total"] for x in m]), np.array([x["proximal_members"] + x["distal_members"] for x in m])
+    from model.robot.kinematics import inverse_kinematics
+    from model.robot.posture import robot_structure
+    from model.structure import GROUND
+
+    r = _compiled(designs, cache)
+    p = r.reference_pose[:, None, :]
+    ik = inverse_kinematics(r, p)
+    st = robot_structure(r, [np.where(ik.ok[..., None], q, 0.0) for q in ik.q], p)
+    moving = sum(np.broadcast_to(np.asarray(b.mass, float), p.shape[:-1]) for b in st.bodies)
+    members = [np.broadcast_to(np.asarray(m.mass, float), p.shape[:-1]) for m in st.members]
+    movers = [mm for m, mm in zip(st.members, members) if not (m.end_i.body == GROUND and m.end_j.body == GROUND)]
+    total = sum(members) if members else np.zeros(p.shape[:-1])
+    return (np.asarray(moving + (sum(movers) if movers else 0.0))[:, 0], np.asarray(total)[:, 0])
+
+
+def _footprint(designs, family, cache) -> np.ndarray:
+    if family is DeltaDesign:
+        return np.array([d.geometry.base_radius for d in designs], dtype=float)
+    from model.robot.kinematics import inverse_kinematics
+    from model.robot.posture import robot_structure
+    from model.structure import GROUND
+
+    r = _compiled(designs, cache)
+    p = r.reference_pose[:, None, :]
+    ik = inverse_kinematics(r, p)
+    st = robot_structure(r, [np.where(ik.ok[..., None], q, 0.0) for q in ik.q], p)
+    pts = [e.point for m in st.members for e in (m.end_i, m.end_j) if e.body == GROUND]
+    pts += [b.ref for b in st.bodies if b.joint is not None and b.joint[0] == GROUND]
+    if not pts:
+        return np.zeros(len(designs))
+    radii = [np.broadcast_to(np.hypot(np.asarray(q)[..., 0], np.asarray(q)[..., 1]), p.shape[:-1]) for q in pts]
+    return np.max(np.stack(radii, -1), axis=-1)[:, 0]
+
+
+def _workspace(designs, family, cache) -> np.ndarray:
+    if family is SMGDesign:
+        from model.smg.batch import DesignBatch
+        from model.smg.workspace import workspace_volume
+
+        return workspace_volume(DesignBatch.from_designs(designs).geometry)
+    if family is DeltaDesign:
+        from model.delta.workspace import delta_workspace_volume
+
+        return delta_workspace_volume(cache["delta_batch"], cells=30)
+    from model.robot.workspace import robot_workspace_volume
+
+    return robot_workspace_volume(_compiled(designs, cache), cells=20)
+
+
+def _reachable(designs, family, cache, pts) -> np.ndarray:
+    p = np.broadcast_to(pts, (len(designs),) + pts.shape)
+    if family is DeltaDesign:
+        from model.delta.workspace import delta_reachable
+
+        return delta_reachable(cache["delta_batch"], p)
+    from model.robot.workspace import robot_reachable
+
+    return robot_reachable(_compiled(designs, cache), p)
+
+
+def _dynamics(designs, cache, samples):
+    from model.robot.analysis import robot_cycle_trajectory
+    from model.robot.dynamics import robot_inverse_dynamics
+
+    key = ("dynamics", samples)
+    if key not in cache:
+        r = _compiled(designs, cache)
+        x, xd, xdd = robot_cycle_trajectory(r, samples)
+        cache[key] = robot_inverse_dynamics(r, x, xd, xdd)
+    return cache[key]
+
+
+def _conditioning(designs, cache, samples, mode) -> np.ndarray:
+    """cond(A_t) with A_t the actuator rates per unit TCP rate along x, y, z (pose or cycle)."""
+    from model.robot.analysis import robot_cycle_poses
+    from model.robot.dynamics import robot_inverse_dynamics
+
+    r = _compiled(designs, cache)
+    x = r.reference_pose[:, None, :] if mode == "pose" else robot_cycle_poses(r, samples)
+    cols = []
+    for j in range(3):
+        xd = np.zeros_like(x)
+        xd[..., j] = 1.0
+        res = robot_inverse_dynamics(r, x, xd, np.zeros_like(x), gravity=False)
+        cols.append(np.where(res.ok[..., None], res.qd_actuated, np.nan))
+    a = np.stack(cols, -1)  # (nd, n, n_a, 3)
+    ok = np.all(np.isfinite(a), axis=(-1, -2))
+    s = np.linalg.svd(np.where(ok[..., None, None], a, 0.0), compute_uv=False)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = np.where(ok & (s[..., -1] > 0), s[..., 0] / s[..., -1], np.inf)
+    c = np.where(ok, c, np.nan)
+    return c[:, 0] if mode == "pose" else _reduce(c, ok, "cycle_max")
+
+
+def population_quantities(designs, wanted, samples: int, cycle_reachable: bool,
+                          required: RequiredWorkspaceSpec | None) -> dict:
+    """Every wanted quantity (ObjectiveSpec-likes) of designs of one family: {label: (n,)}, and
+    `pose_ok`, `cycle_ok_fraction`, `required_missed` (n,)."""
+    family = _family(designs)
+    cache: dict = {}
+    out = {}
+    modes = {(o.name, o.mode) for o in wanted}
+    if family is DeltaDesign:  # the family's arrays once (its members' laminates are the costly part)
+        from model.delta.analysis import as_delta_batch
+
+        batch = as_delta_batch(designs)
+        cache["delta_batch"] = batch
+        stiffness_of, frequencies_of = _delta_stiffness, _delta_frequencies
+    else:
+        batch, stiffness_of, frequencies_of = designs, stiffness, frequencies
+    pose = stiffness_of(batch)
+    out["pose_ok"] = pose.ok[:, 0]
+    index_names = ("kappa_t", "kappa_r", "lambda_min_k22", "lambda_min_k11")
+    cycle = None
+    if cycle_reachable or any(m != "pose" and n in index_names + ("deflection",) for n, m in modes):
+        cycle = stiffness_of(batch, cycle=samples)
+        out["cycle_ok_fraction"] = cycle.ok.mean(axis=-1)
+    for o in wanted:
+        label = quantity_label(o)
+        if label in out:
+            continue
+        if o.name in index_names:
+            res = pose if o.mode == "pose" else cycle
+            v = getattr(res, o.name)
+            out[label] = v[:, 0] if o.mode == "pose" else _reduce(v, res.ok, o.mode)
+        elif o.name == "deflection":
+            res = pose if o.mode == "pose" else cycle
+            w = np.asarray(o.wrench or DEFAULT_WRENCH, dtype=float)
+            k = np.where(res.ok[..., None, None], res.K, np.eye(6))
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                u = np.linalg.solve(k, np.broadcast_to(w, k.shape[:-1])[..., None])[..., 0]
+            d = np.where(res.ok, 1e6 * np.linalg.norm(u[..., 3:], axis=-1), np.nan)
+            out[label] = d[:, 0] if o.mode == "pose" else _reduce(d, res.ok, o.mode)
+        elif o.name == "frequency":
+            f = frequencies_of(batch) if o.mode == "pose" else frequencies_of(batch, cycle=samples)
+            v = f.frequencies_hz[..., 0]
+            out[label] = v[:, 0] if o.mode == "pose" else _reduce(v, f.ok, o.mode)
+        elif o.name in ("moving_mass", "member_mass", "mass"):
+            if "moving_mass" not in out:
+                out["moving_mass"], out["member_mass"] = _masses(designs, family, cache)
+                out["mass"] = out["moving_mass"]
+        elif o.name == "workspace":
+            out[label] = _workspace(designs, family, cache)
+        elif o.name == "footprint":
+            out[label] = _footprint(designs, family, cache)
+        elif o.name in ("peak_torque", "peak_power"):
+            dyn = _dynamics(designs, cache, samples)
+            ok = dyn.ok[..., None]
+            v = np.abs(dyn.tau) if o.name == "peak_torque" else np.abs(dyn.tau * dyn.qd_actuated)
+            v = np.where(ok, v, np.nan).max(axis=-1) if v.shape[-1] else np.zeros(dyn.ok.shape)
+            out[label] = _reduce(v, dyn.ok, "cycle_max")
+        elif o.name == "condition_number":
+            out[label] = _conditioning(designs, cache, samples, o.mode)
+        else:  # pragma: no cover - the spec's Literal lists every name
+            raise ValueError(f"unknown quantity {o.name!r}")
+    if required is not None:
+        out["required_missed"] = 1.0 - _reachable(designs, family, cache, required_points(required)).mean(axis=-1)
+    return out
+
+
+def objective_column(spec, o) -> str:
+    """An objective's column in fronts and histories: the library's label on a design space by
+    variables, the SMG thesis space's own (`optimizer.evaluation.objective_label`) otherwise."""
+    if spec.by_variables:
+        return quantity_label(o)
+    from .evaluation import objective_label
+
+    return objective_label(o)

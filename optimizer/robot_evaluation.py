@@ -1,0 +1,141 @@
+"""Objectives and constraints of a population over a design space by variables (any robot).
+
+Each objective's natural value (`optimizer.quantities`) is normalised by the base design's
+(``F = −v/|v0|`` maximised, ``F = v/|v0|`` minimised; pymoo minimises).  Constraints, each ≤ 0
+when met: the design is valid and its reference pose evaluable; every cycle pose evaluable
+(option); the required workspace reached everywhere (option: the fraction missed); each limit
+(``(v − max)/|max|``, ``(min − v)/|min|``); a workspace volume and a lowest frequency as for the
+SMG's spaces when asked for.  An unusable design gets F = 0 and a positive violation, with its
+reason.  Populations are split into the same fixed chunks as the SMG's evaluation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .evaluation import Evaluation
+from .named_space import NamedDesignSpace
+from .quantities import population_quantities, quantity_label
+from .spec import OBJECTIVES, ObjectiveSpec, RunSpec
+
+__all__ = ["RobotContext", "evaluate_robot_chunk", "robot_front_columns", "constraint_names"]
+
+
+def _workspace_floor(spec: RunSpec) -> bool:
+    c = spec.constraints
+    return c.workspace_min_m3 is not None or ("workspace_min_ratio" in c.model_fields_set
+                                              and c.workspace_min_ratio is not None)
+
+
+def _wanted(spec: RunSpec) -> list:
+    wanted = list(spec.objectives) + list(spec.constraints.limits)
+    if _workspace_floor(spec):
+        wanted.append(ObjectiveSpec(name="workspace"))
+    if spec.constraints.frequency_min_hz is not None:
+        wanted.append(ObjectiveSpec(name="frequency", mode="pose"))
+    return wanted
+
+
+def constraint_names(spec: RunSpec) -> list[str]:
+    """The constraint columns G, in order."""
+    c = spec.constraints
+    names = ["usable"] + (["cycle"] if c.cycle_reachable else []) + (
+        ["required_workspace"] if c.required_workspace is not None else [])
+    for lim in c.limits:
+        label = quantity_label(lim)
+        names += ([f"{label}>={lim.min:g}"] if lim.min is not None else []) + (
+            [f"{label}<={lim.max:g}"] if lim.max is not None else [])
+    names += (["workspace"] if _workspace_floor(spec) else []) + (
+        ["frequency"] if c.frequency_min_hz is not None else [])
+    return names
+
+
+def robot_front_columns(spec: RunSpec) -> list[str]:
+    """The front rows' columns: variables, objectives, then the constraint quantities."""
+    labels = [quantity_label(o) for o in spec.objectives]
+    extra = [quantity_label(o) for o in spec.constraints.limits if quantity_label(o) not in labels]
+    c = spec.constraints
+    extra += (["cycle_ok_fraction"] if c.cycle_reachable else []) + (
+        ["required_missed"] if c.required_workspace is not None else [])
+    return [v.label for v in spec.design_space.variables] + labels + extra
+
+
+@dataclass
+class RobotContext:
+    """What every chunk needs: the spec, the design space, the base design's values."""
+
+    spec: RunSpec
+    space: NamedDesignSpace
+    reference: dict
+
+    @classmethod
+    def build(cls, spec: RunSpec, space: NamedDesignSpace) -> RobotContext:
+        raw = population_quantities([space.base], _wanted(spec), spec.evaluation.samples,
+                                    spec.constraints.cycle_reachable, spec.constraints.required_workspace)
+        if not raw["pose_ok"][0]:
+            raise ValueError("robot: the base design's reference pose cannot be evaluated "
+                             "(out of reach or a mechanism); the objectives are normalised by it")
+        ref = {k: float(v[0]) for k, v in raw.items()}
+        for o in spec.objectives:
+            v = ref[quantity_label(o)]
+            if not np.isfinite(v) or v == 0:
+                raise ValueError(f"objectives: the base design's {quantity_label(o)} is {v:g}; an objective is "
+                                 "normalised by the base design's value, which must be finite and non-zero")
+        return cls(spec, space, ref)
+
+    def v_min(self) -> float:
+        c = self.spec.constraints
+        if c.workspace_min_m3 is not None:
+            return c.workspace_min_m3
+        return (c.workspace_min_ratio or 0.0) * self.reference.get("workspace", 0.0)
+
+
+def evaluate_robot_chunk(ctx: RobotContext, x) -> Evaluation:
+    """Objectives and constraints of designs x (n, n_var) (see the module doc)."""
+    spec, c = ctx.spec, ctx.spec.constraints
+    x = np.atleast_2d(np.asarray(x, dtype=float))
+    n = len(x)
+    designs, index, reason = ctx.space.decode(x)
+    labels = [quantity_label(o) for o in spec.objectives]
+    cols = robot_front_columns(spec)[len(spec.design_space.variables):]
+    F = np.zeros((n, len(labels)))
+    G = np.zeros((n, len(constraint_names(spec))))
+    G[:, 0] = 1.0
+    values = {lab: np.full(n, np.nan) for lab in labels}
+    extra = {k: np.full(n, np.nan) for k in cols if k not in labels}
+    if len(index):
+        raw = population_quantities(designs, _wanted(spec), spec.evaluation.samples, c.cycle_reachable,
+                                    c.required_workspace)
+        ok = raw["pose_ok"]
+        rows = index[ok]
+        reason[index[~ok]] = "reference pose not evaluable (out of reach or a mechanism)"
+        for j, (o, lab) in enumerate(zip(spec.objectives, labels)):
+            v = raw[lab][ok]
+            values[lab][rows] = v
+            F[rows, j] = -OBJECTIVES[o.name][1] * np.nan_to_num(v, nan=0.0) / abs(ctx.reference[lab])
+        for k in extra:
+            extra[k][rows] = raw[k][ok]
+        G[rows, 0] = 0.0
+        col = 1
+        if c.cycle_reachable:
+            G[rows, col] = 1.0 - raw["cycle_ok_fraction"][ok]
+            col += 1
+        if c.required_workspace is not None:
+            G[rows, col] = raw["required_missed"][ok]
+            col += 1
+        for lim in c.limits:
+            v = raw[quantity_label(lim)][ok]
+            for bound, sign in ((lim.min, -1.0), (lim.max, 1.0)):
+                if bound is not None:
+                    G[rows, col] = sign * (v - bound) / max(abs(bound), 1e-12)
+                    col += 1
+        if _workspace_floor(spec):
+            vmin = ctx.v_min()
+            G[rows, col] = (vmin - raw["workspace"][ok]) / max(vmin, 1e-12)
+            col += 1
+        if c.frequency_min_hz is not None:
+            G[rows, col] = (c.frequency_min_hz - raw["frequency_pose"][ok]) / c.frequency_min_hz
+    G = np.nan_to_num(G, nan=1.0)
+    return Evaluation(F, G, values, extra, reason)
