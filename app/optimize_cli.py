@@ -41,7 +41,8 @@ def write_results(res: RunResult, out: Path, reference: dict) -> None:
         units = res.units()
         header = [f"{c} [{units[c]}]" if c in units else c for c in cols]
     else:
-        cols = list(rows[0]) if rows else ["l0", "theta2_deg", "theta3_deg", "w_II", "a_II", "sii"]
+        cols = [c for c in rows[0] if c != "design"] if rows else ["l0", "theta2_deg", "theta3_deg", "w_II", "a_II",
+                                                                  "sii"]
         header = cols
     lines = [[("" if r.get(c) is None else r.get(c)) for c in cols] for r in rows]
     import io

@@ -121,6 +121,25 @@ class DesignSpace:
         reason[index] = batch.reason
         return batch, np.array(index), reason
 
+    def design_data(self, x) -> list[dict | None]:
+        """Each row's complete design as interchange data (what `smg stiffness` reads), None for a
+        row that makes no design."""
+        out = []
+        sizes = [len(e.names()) for e in self.encodings]
+        for row in (self.repair(np.atleast_2d(np.asarray(x, dtype=float))) if self.encodings
+                    else np.atleast_2d(np.asarray(x, dtype=float))):
+            try:
+                d = design_from_thesis_vector(row[:5], self.base)
+            except ValueError:
+                out.append(None)
+                continue
+            start = 5
+            for enc, size in zip(self.encodings, sizes):
+                d = with_construction(d, enc.joint, enc.decode(row[start:start + size]))
+                start += size
+            out.append(d.to_interchange())
+        return out
+
     def describe(self, x) -> list[dict]:
         """Named design parameters of each row (angles in degrees, constructions decoded)."""
         x = np.atleast_2d(np.asarray(x, dtype=float))

@@ -97,7 +97,7 @@ def estimate_resources(spec: RunSpec) -> ResourceEstimate:
     else:
         field = "evaluation.samples" if ev.samples * per_sample > _PER_DESIGN else "evaluation.chunk"
     per_design = _SECONDS_PER_DESIGN
-    if spec.design_space.kind == "thesis+constructions":
+    if not spec.by_variables and spec.design_space.kind == "thesis+constructions":
         c = spec.design_space
         size = max(c.proximal.members[1] / 16 + c.proximal.plies[1] / 64, c.distal.members[1] / 16
                    + c.distal.plies[1] / 64)

@@ -4,8 +4,8 @@ Each objective's natural value (`optimizer.quantities`) is normalised by the bas
 (``F = −v/|v0|`` maximised, ``F = v/|v0|`` minimised; pymoo minimises).  Constraints, each ≤ 0
 when met: the design is valid and its reference pose evaluable; every cycle pose evaluable
 (option); the required workspace reached everywhere (option: the fraction missed); each limit
-(``(v − max)/|max|``, ``(min − v)/|min|``); a workspace volume and a lowest frequency as for the
-SMG's spaces when asked for.  An unusable design gets F = 0 and a positive violation, with its
+(``(v − max)/|max|``, ``(min − v)/|min|``); `workspace_min_m3` and `frequency_min_hz` as for the
+SMG's spaces when given (the SMG spaces' `workspace_min_ratio` does not apply).  An unusable design gets F = 0 and a positive violation, with its
 reason.  Populations are split into the same fixed chunks as the SMG's evaluation.
 """
 
@@ -24,9 +24,9 @@ __all__ = ["RobotContext", "evaluate_robot_chunk", "robot_front_columns", "const
 
 
 def _workspace_floor(spec: RunSpec) -> bool:
-    c = spec.constraints
-    return c.workspace_min_m3 is not None or ("workspace_min_ratio" in c.model_fields_set
-                                              and c.workspace_min_ratio is not None)
+    """A floor on the workspace volume (m³): `workspace_min_m3` (the SMG spaces' default ratio to
+    the base design does not apply here: a volume is a limit, `{"name": "workspace", "min": …}`)."""
+    return spec.constraints.workspace_min_m3 is not None
 
 
 def _wanted(spec: RunSpec) -> list:
@@ -89,7 +89,7 @@ class RobotContext:
         c = self.spec.constraints
         if c.workspace_min_m3 is not None:
             return c.workspace_min_m3
-        return (c.workspace_min_ratio or 0.0) * self.reference.get("workspace", 0.0)
+        return 0.0
 
 
 def evaluate_robot_chunk(ctx: RobotContext, x) -> Evaluation:

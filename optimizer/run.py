@@ -124,7 +124,7 @@ class RunResult:
     extra: dict
     history: list[dict]
     hypervolume_reference: np.ndarray
-    #: (a design space by variables) each front member's complete design data, as `smg stiffness` reads it
+    #: each front member's complete design data, as `smg stiffness` reads it
     designs: list[dict] | None = None
 
     def rows(self) -> list[dict]:
@@ -264,13 +264,15 @@ class OptimizationRun:
         if self.spec.by_variables:
             space = self.problem.space
             designs = [space.data_of(row) for row in space.repair(X)] if len(X) else []
-            for i, d in enumerate(designs):
-                if "name" in d:
-                    d["name"] = f"{self.spec.name}-front-{i + 1}"
         elif len(X):
             from model import DesignBatch
 
             batch = DesignBatch.from_thesis_vectors(X[:, :5], self.problem.space.base)
             extra["l2"], extra["l3"] = batch.geometry.l2, batch.geometry.l3
+            designs = self.problem.space.design_data(X)
+        if designs:
+            for i, d in enumerate(designs):
+                if d is not None and "name" in d:
+                    d["name"] = f"{self.spec.name}-front-{i + 1}"
         return RunResult(self.spec, X, F, params, ev.values if ev is not None else {}, extra, list(self.history),
                          hypervolume_reference(self.spec), designs)

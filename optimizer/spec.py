@@ -286,7 +286,9 @@ class DesignSpaceSpec(_M):
 
 class ConstraintSpec(_M):
     """Reference pose reachable and l2, l3 > 0 always; the cycle reachable (option);
-    workspace ≥ V_min (default 0.9 × the base design's); lowest frequency ≥ f_min (option)."""
+    workspace ≥ V_min (default 0.9 × the base design's, on the SMG's named spaces; on a design
+    space by variables only `workspace_min_m3`); lowest frequency ≥ f_min (option); on a design
+    space by variables also limits on any library quantity and a required workspace."""
 
     cycle_reachable: bool = True
     workspace_min_ratio: Annotated[float, Field(ge=0)] | None = 0.9

@@ -164,11 +164,19 @@ def get_front(run_id: str, store: StoreDep, format: Literal["json", "csv"] = "js
     if not rows:
         spec = store.spec(run_id)
         try:
-            cols = front_columns(resolve_spec(spec)) if spec is not None else []
+            resolved = resolve_spec(spec) if spec is not None else None
+            if resolved is None:
+                cols = []
+            elif resolved.by_variables:
+                from optimizer.robot_evaluation import robot_front_columns
+
+                cols = robot_front_columns(resolved)
+            else:
+                cols = front_columns(resolved)
         except (ValidationError, KeyError, TypeError):
             cols = []
     for r in rows:
-        cols += [c for c in r if c not in cols]
+        cols += [c for c in r if c not in cols and c != "design"]  # (each design is in the JSON front)
     buf = io.StringIO()
     w = csv.writer(buf)
     w.writerow(cols)
