@@ -6,7 +6,8 @@ when met: the design is valid and its reference pose evaluable; every cycle pose
 (option); the required workspace reached everywhere (option: the fraction missed); each limit
 (``(v − max)/|max|``, ``(min − v)/|min|``); `workspace_min_m3` and `frequency_min_hz` as for the
 SMG's spaces when given (the SMG spaces' `workspace_min_ratio` does not apply).  An unusable
-design gets F = 0 and a positive violation, with its reason.  Populations are split into the same fixed chunks as the SMG's evaluation.
+design gets F = 0 and a positive violation, with its reason.  Populations are split into the
+same fixed chunks as the SMG's evaluation.
 """
 
 from __future__ import annotations
