@@ -33,11 +33,16 @@ FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 
 
 class IsotropicMaterial(_Model):
+    """An isotropic material: moduli E, G (Pa), density rho (kg/m³); for member stresses its
+    `yield_strength` or an `allowable_stress` (Pa; the allowable is used when both are given)."""
+
     kind: Literal["isotropic"]
     description: str | None = None
     E: PositiveFloat
     G: PositiveFloat
     rho: PositiveFloat
+    yield_strength: PositiveFloat | None = None
+    allowable_stress: PositiveFloat | None = None
 
 
 class PlyMaterial(_Model):
@@ -51,6 +56,8 @@ class PlyMaterial(_Model):
     nu12: Annotated[float, Field(gt=-1, lt=1, allow_inf_nan=False)]
     rho: PositiveFloat
     t: PositiveFloat
+    #: for member stresses: the allowable membrane stress along a member of this ply's laminates (Pa)
+    allowable_stress: PositiveFloat | None = None
 
 
 Material = Annotated[Union[IsotropicMaterial, PlyMaterial], Field(discriminator="kind")]

@@ -89,6 +89,19 @@ class NamedDesignSpace:
 
     def __post_init__(self):
         self.base_data = self.base.to_interchange()
+        if self.spec.fixed:
+            for path, value in self.spec.fixed.items():
+                try:
+                    resolve_path(self.base_data, path)
+                    set_path(self.base_data, path, copy.deepcopy(value))
+                except KeyError as e:
+                    raise ValueError(f"design_space.fixed.{path}: {e.args[0]}") from None
+            try:
+                self.base = design_from_data(self.base_data)
+            except ValidationError as e:
+                raise ValueError("design_space.fixed: the base design with them is invalid: "
+                                 + describe_validation_error(e).splitlines()[0]) from None
+            self.base_data = self.base.to_interchange()
         full = self.base.model_dump(mode="json")  # (fields left at None are absent from the interchange data)
         self.names = [v.label for v in self.spec.variables]
         lo, hi, integer = [], [], []
@@ -150,11 +163,23 @@ class NamedDesignSpace:
         return out
 
     def data_of(self, row) -> dict:
-        """The interchange data of one decision vector (no validation)."""
-        data = copy.deepcopy(self.base_data)
+        """The interchange data of one decision vector (no validation): the base data with the
+        containers along each variable's path copied (the rest shared, never written)."""
+        data = dict(self.base_data)
+        copied = {id(data)}
         for v, value in zip(self.spec.variables, self.values(row)):
             for t in v.targets:
-                set_path(data, t, value)
+                parts = t.split(".")
+                here = data
+                for part in parts[:-1]:
+                    k = _key(here, part)
+                    child = here[k]
+                    if id(child) not in copied:
+                        child = dict(child) if isinstance(child, dict) else list(child)
+                        here[k] = child
+                        copied.add(id(child))
+                    here = child
+                here[_key(here, parts[-1])] = copy.deepcopy(value)
         return data
 
     def decode(self, x) -> tuple[list, np.ndarray, np.ndarray]:

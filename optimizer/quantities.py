@@ -15,6 +15,10 @@ gives units and senses, `QUANTITY_MODES` the modes).
 * peak_torque (N·m for revolute, N for prismatic actuators) and peak_power (W): the largest
   |τ_a| and |τ_a q̇_a| over the actuators and the cycle, by rigid-body inverse dynamics with
   gravity (`model.robot.dynamics`, virtual power);
+* stress (1): the largest ratio of a member's von Mises stress to its material's allowable over
+  the members and the cycle: section forces from the rigid motion's d'Alembert loads (inertia and
+  weight of the bodies) carried by the elastic structure with the actuators held
+  (`model.robot.stresses`; members massless, as in the rigid model);
 * condition_number (1): of the translational actuation Jacobian A (q̇_a = A ẋ, the columns of
   the TCP's x, y, z rates): σ_max/σ_min, at the pose or worst over the cycle (dimensionally
   homogeneous when the actuators are all revolute or all prismatic);
@@ -271,6 +275,21 @@ def population_quantities(designs, wanted, samples: int, cycle_reachable: bool,
             v = np.abs(dyn.tau) if o.name == "peak_torque" else np.abs(dyn.tau * dyn.qd_actuated)
             v = np.where(ok, v, np.nan).max(axis=-1) if v.shape[-1] else np.zeros(dyn.ok.shape)
             out[label] = _reduce(v, dyn.ok, "cycle_max")
+        elif o.name == "stress" and family is DeltaDesign:  # the family's closed form (= the generic path)
+            from model.delta.stresses import delta_cycle_stresses
+
+            v, ok_s = delta_cycle_stresses(designs, samples, batch=cache["delta_batch"])
+            out[label] = _reduce(v, ok_s, "cycle_max")
+        elif o.name == "stress":
+            from model.robot.analysis import robot_cycle_trajectory
+            from model.robot.stresses import robot_member_stresses
+
+            r = _compiled(designs, cache)
+            x, xd, xdd = robot_cycle_trajectory(r, samples)
+            st = robot_member_stresses(r, x, xd, xdd)
+            v = np.where(st.ok[..., None], st.ratio, np.nan).max(axis=-1) if st.ratio.shape[-1] else \
+                np.zeros(st.ok.shape)
+            out[label] = _reduce(v, st.ok, "cycle_max")
         elif o.name == "condition_number":
             out[label] = _conditioning(designs, cache, samples, o.mode)
         else:  # pragma: no cover - the spec's Literal lists every name

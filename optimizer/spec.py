@@ -37,6 +37,7 @@ OBJECTIVES = {
     "member_mass": ("kg", -1),
     "peak_torque": ("N·m or N", -1),
     "peak_power": ("W", -1),
+    "stress": ("1 (σ_vm / allowable)", -1),
     "condition_number": ("1", -1),
     "footprint": ("m", -1),
 }
@@ -49,7 +50,7 @@ QUANTITY_MODES = {
                                                         "frequency")},
     "deflection": ("pose", "cycle_max", "cycle_mean"),
     **{k: ("pose",) for k in ("mass", "moving_mass", "member_mass", "workspace", "footprint")},
-    **{k: ("cycle_max",) for k in ("peak_torque", "peak_power")},
+    **{k: ("cycle_max",) for k in ("peak_torque", "peak_power", "stress")},
     "condition_number": ("pose", "cycle_max"),
 }
 
@@ -157,9 +158,12 @@ class VariableSpec(_M):
 
 
 class NamedDesignSpaceSpec(_M):
-    """A design space by variables: fields of the base design's data (any robot)."""
+    """A design space by variables: fields of the base design's data (any robot); `fixed` sets
+    fields of the base design first, for every design (e.g. a material's allowable stress)."""
 
     variables: Annotated[list[VariableSpec], Field(min_length=1, max_length=64)]
+    fixed: Annotated[dict[Annotated[str, Field(min_length=1, max_length=300)], JSONValue],
+                     Field(max_length=64)] = Field(default_factory=dict)
 
     @model_validator(mode="after")
     def _distinct(self):
@@ -457,12 +461,12 @@ PRESETS: dict[str, dict] = {
             {"path": "upper_arm.section.depth_p", "bounds": [0.03, 0.08]},
             {"path": "upper_arm.section.width_n", "bounds": [0.02, 0.05]},
             {"path": "upper_arm.section.wall", "bounds": [0.0015, 0.005]},
-        ]},
+        ], "fixed": {"materials.al6061.allowable_stress": 92e6, "materials.ltm25.allowable_stress": 150e6}},
         "objectives": [{"name": "kappa_t", "mode": "cycle_min"}, {"name": "frequency", "mode": "pose"},
                        {"name": "moving_mass"}],
         "constraints": {"cycle_reachable": True,
                         "required_workspace": {"cylinder": {"radius": 0.4, "z": [0.6, 0.9]}, "points": 4},
-                        "limits": [{"name": "member_mass", "max": 3.0}]},
+                        "limits": [{"name": "member_mass", "max": 3.0}, {"name": "stress", "max": 1.0}]},
         "algorithm": {"population": 100, "generations": 200, "seed": 1},
         "evaluation": {"samples": 16},
     },
@@ -477,13 +481,13 @@ PRESETS: dict[str, dict] = {
             {"path": "sections.leg.width_n", "bounds": [0.012, 0.04]},
             {"path": "sections.leg.depth_p", "bounds": [0.015, 0.05]},
             {"path": "sections.leg.wall", "bounds": [0.001, 0.004]},
-        ]},
+        ], "fixed": {"materials.al6061.allowable_stress": 92e6}},
         "objectives": [{"name": "kappa_t", "mode": "cycle_min"}, {"name": "frequency", "mode": "pose"},
                        {"name": "moving_mass"}],
         "constraints": {"cycle_reachable": True,
                         "required_workspace": {"box": {"lo": [-0.05, -0.05, -0.05], "hi": [0.05, 0.05, 0.05]},
                                                "points": 3},
-                        "limits": [{"name": "member_mass", "max": 2.0}]},
+                        "limits": [{"name": "member_mass", "max": 2.0}, {"name": "stress", "max": 1.0}]},
         "algorithm": {"population": 100, "generations": 100, "seed": 1},
         "evaluation": {"samples": 16},
     },

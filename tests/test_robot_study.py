@@ -241,3 +241,80 @@ def test_old_smg_specs_are_unchanged():
                                      "mass_kg", "sii", "design"}
     d = design_from_data(rows[0]["design"])
     assert evaluate_stiffness(d).kappa_t[0, 0] == pytest.approx(rows[0]["kappa_t"], rel=1e-12)
+
+
+def test_member_stresses_by_hand_for_the_delta_at_rest():
+    """The Delta at rest at its reference pose (the centre: the three limbs alike), gravity only: each
+    of the six bars carries T = m_p g / (6 |b_z|) (b the unit bar direction from the reference
+    model's geometry), so σ = T/A with A the laminate tube's mid-line ring 2πrt; each upper arm is
+    loaded at its elbow E by its two bars (2T b) and the elbow's weight, so at its root B the
+    bending moment is |(E − B) × F| and the axial force F·x: σ = |N|/A + M c/I of the hollow
+    rectangle (the larger of its two c/I)."""
+    from reference import delta_opensees as fe
+
+    from model.robot import compile_robot
+    from model.robot.stresses import robot_member_stresses
+    from model.robots import design_from_data
+
+    data = any_preset("delta-reference").to_interchange()
+    data["materials"]["al6061"]["allowable_stress"] = 92e6
+    data["materials"]["ltm25"]["allowable_stress"] = 150e6
+    r = compile_robot(as_description(design_from_data(data)))
+    p = np.array([[[0.0, 0.0, 0.75]]])
+    z = np.zeros_like(p)
+    res = robot_member_stresses(r, p, z, z)
+    assert res.ok.all()
+    geo = fe.delta_geometry(data, p[0, 0])
+    g = 9.81
+    m_p, m_e = data["bodies"]["platform"]["mass"], data["bodies"]["elbow"]["mass"]
+    bar = data["forearm"]["section"]
+    t = len(bar["layup"]) * data["materials"]["ltm25"]["t"]
+    rr = (bar["diameter"] - t) / 2
+    arm = data["upper_arm"]["section"]
+    b, h, w = arm["width_n"], arm["depth_p"], arm["wall"]
+    area = b * h - (b - 2 * w) * (h - 2 * w)
+    c_over_i = max((h / 2) / ((b * h**3 - (b - 2 * w) * (h - 2 * w) ** 3) / 12),
+                   (b / 2) / ((h * b**3 - (h - 2 * w) * (b - 2 * w) ** 3) / 12))
+    for k in range(3):
+        d = geo["bar_dir"][k]  # from the elbow to the platform
+        tension = m_p * g / (6 * abs(d[2]))
+        for name in (f"bar{k + 1}a", f"bar{k + 1}b"):
+            i = res.members.index(name)
+            assert res.axial[0, 0, i] == pytest.approx(tension, rel=1e-9)
+            assert res.sigma[0, 0, i] == pytest.approx(tension / (2 * math.pi * rr * t), rel=1e-9)
+            assert res.ratio[0, 0, i] == pytest.approx(res.sigma[0, 0, i] / 150e6, rel=1e-12)
+        e, bb = geo["E"][k], geo["B"][k]
+        force = 2 * tension * d + m_e * g * np.array([0.0, 0.0, 1.0])  # on the arm at E: bars pull, weight
+        x = (e - bb) / np.linalg.norm(e - bb)
+        moment = np.linalg.norm(np.cross(e - bb, force))
+        sigma = abs(force @ x) / area + moment * c_over_i
+        assert res.sigma[0, 0, res.members.index(f"arm{k + 1}")] == pytest.approx(sigma, rel=1e-9)
+
+
+def test_the_deltas_closed_form_stresses_are_the_generic_mechanics():
+    """The family plug-in (closed-form rates and accelerations, six bar tensions from the platform's
+    equilibrium, each arm from its elbow's) against the generic d'Alembert loads on the structure,
+    along the cycle, for designs with a tool offset and an offset platform centre of mass."""
+    from model.delta.stresses import delta_cycle_stresses
+    from model.robot import compile_robot
+    from model.robot.analysis import robot_cycle_trajectory
+    from model.robot.stresses import robot_member_stresses
+    from model.robots import design_from_data
+
+    base = any_preset("delta-reference").to_interchange()
+    base["materials"]["al6061"]["allowable_stress"] = 92e6
+    base["materials"]["ltm25"]["allowable_stress"] = 150e6
+    rng = np.random.default_rng(4)
+    designs = []
+    for _ in range(3):
+        d = copy.deepcopy(base)
+        d["geometry"]["upper_arm"] = float(rng.uniform(0.3, 0.4))
+        d["geometry"]["tool_offset"] = float(rng.uniform(0.0, 0.05))
+        d["bodies"]["platform"]["com"] = [0.01, -0.005, 0.02]
+        d["bodies"]["platform"]["mass"] = float(rng.uniform(0.5, 3.0))
+        designs.append(design_from_data(d))
+    r = compile_robot([as_description(d) for d in designs])
+    x, xd, xdd = robot_cycle_trajectory(r, 11)
+    generic = np.nanmax(robot_member_stresses(r, x, xd, xdd).ratio, -1)
+    fast, ok = delta_cycle_stresses(designs, 11)
+    assert ok.all() and np.max(np.abs(fast / generic - 1)) < 1e-10

@@ -83,6 +83,8 @@ class CompiledRobot:
     sections: dict
     home_rotation: np.ndarray = None
     cycle_rotation_ratio: np.ndarray = None
+    #: the descriptions compiled, one per design (their evaluated sections, for member stresses)
+    descriptions: list = field(default_factory=list)
 
     def __len__(self) -> int:
         return len(self.names)
@@ -240,7 +242,7 @@ def compile_robot(descs) -> CompiledRobot:
     home = rodrigues(get(lambda d: d.platform.home_orientation))
     ratio = get(lambda d: d.platform.cycle_rotation_ratio)
     return CompiledRobot([d.name for d in descs], first, limbs, factors, n_vars, joints, bodies, tcp, ref, sections,
-                         home, ratio)
+                         home, ratio, list(descs))
 
 
 def _stack(props: list[SectionProperties]) -> SectionProperties:
