@@ -231,6 +231,11 @@ def population_quantities(designs, wanted, samples: int, cycle_reachable: bool,
         batch = as_delta_batch(designs)
         cache["delta_batch"] = batch
         stiffness_of, frequencies_of = _delta_stiffness, _delta_frequencies
+    elif family is RobotDescription:  # compiled once for every analysis
+        from model.robot import robot_frequencies, robot_stiffness
+
+        batch = _compiled(designs, cache)
+        stiffness_of, frequencies_of = robot_stiffness, robot_frequencies
     else:
         batch, stiffness_of, frequencies_of = designs, stiffness, frequencies
     pose = stiffness_of(batch)

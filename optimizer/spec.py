@@ -488,8 +488,8 @@ PRESETS: dict[str, dict] = {
                         "required_workspace": {"box": {"lo": [-0.05, -0.05, -0.05], "hi": [0.05, 0.05, 0.05]},
                                                "points": 3},
                         "limits": [{"name": "member_mass", "max": 2.0}, {"name": "stress", "max": 1.0}]},
-        "algorithm": {"population": 100, "generations": 100, "seed": 1},
-        "evaluation": {"samples": 16},
+        "algorithm": {"population": 60, "generations": 40, "seed": 1},
+        "evaluation": {"samples": 8},
     },
 }
 

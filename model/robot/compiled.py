@@ -91,13 +91,36 @@ class CompiledRobot:
 
 
 def _values(descs, getter):
-    """getter(desc) → value or list; evaluated per design and stacked: (nd, …)."""
+    """getter(desc) → value or list; evaluated per design and stacked: (nd, …).  Where every design
+    has the same expressions (one structure, other parameter values) they are evaluated once over
+    the parameters stacked across the designs; plain numbers are stacked as they are."""
+    raw = [getter(d) for d in descs]
+    nd = len(raw)
+    first = raw[0]
+    items = first if isinstance(first, list) else [first]
+    if nd > 1 and all(r == first for r in raw[1:]) and any(isinstance(x, str) for x in items):
+        params = _stacked_parameters(descs)
+        if params is not None:
+            vals = [np.broadcast_to(evaluate(x, params), (nd,)) for x in items]
+            return np.stack(vals, axis=-1) if isinstance(first, list) else vals[0].copy()
+    if not any(isinstance(x, str) for r in raw for x in (r if isinstance(r, list) else [r])):
+        return np.asarray(raw, dtype=float)
     out = []
-    for d in descs:
-        v = getter(d)
+    for d, v in zip(descs, raw):
         out.append(np.asarray([evaluate(x, d.parameters) for x in v], dtype=float) if isinstance(v, list)
                    else evaluate(v, d.parameters))
     return np.stack(out)
+
+
+def _stacked_parameters(descs) -> dict | None:
+    """{name: (nd,)} of parameters every design defines (None when their names differ)."""
+    names = list(descs[0].parameters)
+    if any(list(d.parameters) != names for d in descs[1:]):
+        return None
+    try:
+        return {n: np.array([float(d.parameters[n]) for d in descs]) for n in names}
+    except (ValueError, TypeError):
+        return None
 
 
 def _structure_key(d: RobotDescription):

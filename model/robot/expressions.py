@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import ast
 import math
-from functools import cache
+from functools import cache, lru_cache
 
 import numpy as np
 
@@ -66,8 +66,13 @@ def _parsed(text: str) -> ast.Expression:
 
 def parse_expression(text: str, names) -> ast.Expression:
     """The parsed expression, checked against the parameter `names` (ExpressionError otherwise)."""
+    return _checked(text, frozenset(names))
+
+
+@lru_cache(maxsize=65536)
+def _checked(text: str, names: frozenset) -> ast.Expression:
     tree = _parsed(text)
-    _check(tree, set(names))
+    _check(tree, names)
     return tree
 
 
