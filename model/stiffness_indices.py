@@ -18,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .kernels import kernels_enabled
+
 __all__ = ["StiffnessIndices", "stiffness_indices", "stiffness_improvement_index", "eigvalsh3_min",
            "CartesianStiffnessResult"]
 
@@ -79,8 +81,15 @@ def eigvalsh3_min(a) -> np.ndarray:
 
 
 def stiffness_indices(k) -> StiffnessIndices:
-    """The indices of (3.49) and the plain λ_min of the diagonal blocks; k: (..., 6, 6)."""
+    """The indices of (3.42)–(3.49) and the plain λ_min of the diagonal blocks; k: (..., 6, 6)
+    → each (...).  Compiled (:mod:`model.kernels.indices`) unless ``SMG_KERNELS=numpy``."""
     k = np.asarray(k, dtype=float)
+    if kernels_enabled() and k.shape[-2:] == (6, 6):
+        from .kernels.indices import indices_batch
+
+        out = np.empty(k.shape[:-2] + (4,))
+        indices_batch(np.ascontiguousarray(k.reshape((-1, 6, 6))), out.reshape((-1, 4)))
+        return StiffnessIndices(out[..., 0], out[..., 1], out[..., 2], out[..., 3])
     k11, k12, k22 = k[..., :3, :3], k[..., :3, 3:], k[..., 3:, 3:]
     k12t = np.swapaxes(k12, -1, -2)
     gf = k12t @ k12 + k22 @ k22

@@ -7,17 +7,19 @@ Every pose that cannot be evaluated (out of reach, a mechanism) keeps NaN with a
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..cycle import cycle_profile, cycle_times
 from ..inertia import FrequencyResult, generalized_eigh, squared_frequencies
+from ..kernels import kernels_enabled
 from ..stiffness_indices import CartesianStiffnessResult, stiffness_indices
 from ..structure import UNHELD_REASON, describe_mechanism, frequencies_from_eigenvalues, unheld
 from .design import DeltaDesign
 from .fast import delta_cartesian_stiffness
-from .kinematics import inverse_kinematics
+from .kinematics import inverse_kinematics, limb_axes
 from .structure import ELBOWS, PLATFORM, DeltaBatch, delta_structure
 
 __all__ = ["DeltaStiffnessResult", "delta_stiffness", "delta_frequencies",
@@ -84,10 +86,62 @@ def _mechanism_reasons(structure, bad, reason) -> None:
         reason[item] = describe_mechanism(h[item], keep, asm.names, asm.sizes)
 
 
+_OUT_OF_REACH = "pose out of reach (an upper arm and its bars cannot close the loop)"
+_PACKS: dict[int, tuple[weakref.ref, np.ndarray]] = {}
+_AXES = tuple(np.ascontiguousarray(a) for a in limb_axes())
+
+
+def _packed(b: DeltaBatch) -> np.ndarray:
+    """The batch's rows for the compiled kernel (`model.kernels.delta.DGEO_FIELDS`), (nd, 12),
+    built once per batch object (kept while the batch lives)."""
+    hit = _PACKS.get(id(b))
+    if hit is not None and hit[0]() is b:
+        return hit[1]
+    g, nd = b.geometry, len(b)
+    cols = [g.base_radius, g.upper_arm, g.forearm, g.bar_spacing, g.platform_radius, g.tool_offset,
+            b.arm.ea, b.arm.gj, b.arm.ei_n, b.arm.ei_p, b.bar.ea, b.actuator]
+    rows = np.ascontiguousarray(np.column_stack([np.broadcast_to(np.asarray(c, dtype=float), (nd,)) for c in cols]))
+    key = id(b)
+    _PACKS[key] = (weakref.ref(b, lambda _, k=key: _PACKS.pop(k, None)), rows)
+    return rows
+
+
+def _delta_stiffness_compiled(b: DeltaBatch, p: np.ndarray) -> DeltaStiffnessResult:
+    """`delta_stiffness` by the compiled kernel :func:`model.kernels.delta.delta_stiffness_batch`."""
+    from ..kernels.delta import delta_stiffness_batch
+    from ..kernels.indices import indices_batch
+
+    nd, npose = p.shape[:2]
+    pk = p[:1] if nd > 1 and p.strides[0] == 0 else p  # poses shared by every design
+    pk = np.ascontiguousarray(pk, dtype=float)
+    k = np.empty((nd, npose, 6, 6))
+    theta = np.empty((nd, npose, 3))
+    scal = np.empty((nd, npose, 4))
+    code = np.empty((nd, npose), dtype=np.int64)
+    delta_stiffness_batch(_packed(b), _AXES[0], _AXES[1], pk, k, theta, code)
+    indices_batch(k.reshape((-1, 6, 6)), scal.reshape((-1, 4)))
+    ok = code == 0
+    if ok.all():
+        reason = np.full((nd, npose), "", dtype=object)
+    else:
+        reason = np.array(["", _OUT_OF_REACH, "", UNHELD_REASON], dtype=object)[code]
+        mech = code == 2
+        if mech.any():  # name the unrestrained coordinate (the reference's description)
+            bb = b.with_pose_axes(1)
+            th, reach = inverse_kinematics(bb.geometry, p)
+            _mechanism_reasons(delta_structure(bb, p, np.where(reach[..., None], th, 0.0)), mech, reason)
+    return DeltaStiffnessResult(b.names, p, k, scal[..., 0], scal[..., 1], scal[..., 2], scal[..., 3], theta,
+                                np.full(ok.shape, 6), ok, reason)
+
+
 def delta_stiffness(designs, poses=None, *, cycle: int | None = None) -> DeltaStiffnessResult:
-    """The 6×6 at the TCP and its indices for Delta designs at poses (see `delta_poses`)."""
+    """The 6×6 at the TCP and its indices for Delta designs at poses (see `delta_poses`):
+    compiled (:mod:`model.kernels.delta`) unless ``SMG_KERNELS=numpy`` selects the NumPy
+    reference below."""
     b = as_delta_batch(designs)
     p = delta_poses(b, poses, cycle)
+    if kernels_enabled():
+        return _delta_stiffness_compiled(b, p)
     bb = b.with_pose_axes(1)
     theta, reach = inverse_kinematics(bb.geometry, p)
     safe = np.where(reach[..., None], theta, 0.0)
@@ -96,7 +150,7 @@ def delta_stiffness(designs, poses=None, *, cycle: int | None = None) -> DeltaSt
     finite = np.all(np.isfinite(k), axis=(-1, -2))
     ok = reach & finite
     reason = np.full(ok.shape, "", dtype=object)
-    reason[~reach] = "pose out of reach (an upper arm and its bars cannot close the loop)"
+    reason[~reach] = _OUT_OF_REACH
     if np.any(reach & ~finite):
         _mechanism_reasons(delta_structure(bb, p, safe), reach & ~finite, reason)
     idle = np.full(ok.shape, 6)  # each bar's spin about its own axis

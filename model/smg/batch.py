@@ -10,6 +10,7 @@ reference pose out of reach, a Π-joint flattened at the reference pose) are kep
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from functools import cached_property
 
 import numpy as np
 
@@ -139,7 +140,9 @@ class DesignBatch:
     constructions, members and k_art: (proximal, distal) JointConstruction,
     PiJointMembers and articulated member 12×12s (nd, M, 12, 12); alpha: short-side
     angles (nd, 2 limbs, 2 joints) rad; theta_ref: joint angles at the reference pose
-    (nd, 2, 4); valid (nd,) and reason (nd,) ('' when valid).
+    (nd, 2, 4); valid (nd,) and reason (nd,) ('' when valid).  unit_art: when every design
+    shares one construction scaled to its lengths (`from_thesis_vectors`), the (proximal,
+    distal) articulated members at unit length (1, M, 12, 12) that k_art scales, else None.
     """
 
     names: list[str]
@@ -154,6 +157,7 @@ class DesignBatch:
     valid: np.ndarray
     reason: np.ndarray
     bodies: BodyArrays
+    unit_art: tuple[np.ndarray, np.ndarray] | None = None
 
     def __len__(self) -> int:
         return len(self.names)
@@ -255,7 +259,33 @@ class DesignBatch:
                 msg = f"{joint} Π-joint of limb {limb} flattened at the reference pose"
                 reason[flat[:, j, k] & (reason == "")] = msg
         return cls(names, g, np.asarray(rotation_ratio, dtype=float), np.asarray(ref, dtype=float), constructions,
-                   members, k_art, alpha, theta_ref, reason == "", reason, bodies)
+                   members, k_art, alpha, theta_ref, reason == "", reason, bodies,
+                   None if unit is None else tuple(np.asarray(u[1]) for u in unit))
+
+    @cached_property
+    def kernel_arrays(self) -> tuple[np.ndarray, ...]:
+        """The batch packed once for :func:`model.kernels.smg.smg_stiffness_batch` (C-contiguous
+        float64): geo (nd, 14) rows of `model.kernels.smg.GEO_FIELDS` (m, rad, valid as 1/0);
+        then per Π-joint kind (proximal, distal) kart (nd, M, 12, 12) its articulated members, or
+        with `unit_art` the shared (1, M, 12, 12) at unit length, and mem (nd, M, 3) rows
+        [ℓ s/2 (m), b (m), active]; last lengths (nd, 2) = (l2, l3) (m), which scale a shared
+        kart (`length_scaling`), NaN when kart is per design."""
+        g = self.geometry
+        nd = len(self)
+        cols = [np.broadcast_to(np.asarray(getattr(g, f), dtype=float), (nd,))
+                for f in ("l0", "l1", "a1", "l2", "l3", "w_II", "a_II", "a_I", "h")]
+        geo = np.column_stack(cols + [self.alpha.reshape(nd, 4), self.valid.astype(float)])
+        out = [np.ascontiguousarray(geo)]
+        shared = self.unit_art is not None
+        for kind, (k_art, m) in enumerate(zip(self.k_art, self.members)):
+            mem = np.stack(np.broadcast_arrays(
+                np.asarray(m.line, dtype=float) * 0.5 * np.asarray(m.spacing, dtype=float)[:, None],
+                np.asarray(m.offset, dtype=float), np.asarray(m.active, dtype=float)), axis=-1)
+            kart = self.unit_art[kind] if shared else k_art
+            out += [np.ascontiguousarray(kart, dtype=float), np.ascontiguousarray(mem)]
+        lengths = np.column_stack([geo[:, 3], geo[:, 4]]) if shared else np.full((nd, 2), np.nan)
+        out.append(np.ascontiguousarray(lengths))
+        return tuple(out)
 
     def unit_construction(self):
         """Per Π-joint kind, the first design's (member 12×12s, articulated members), each
@@ -286,4 +316,5 @@ class DesignBatch:
             self.valid[idx],
             self.reason[idx],
             self.bodies.take(idx),
+            self.unit_art,
         )

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cycle import cycle_poses
+from ..kernels import kernels_enabled
 from ..members.pi_joint import FLATTENED_TOL
 from ..stiffness_indices import CartesianStiffnessResult, stiffness_indices
 from .batch import JOINTS, LIMBS, DesignBatch
@@ -154,6 +155,8 @@ def evaluate_stiffness(designs, poses=None, *, cycle: int | None = None) -> Stif
     poses: None (each design's reference pose), (n_poses, 4) shared by all designs, or
     (n_designs, n_poses, 4); or cycle=n for n samples of each design's test cycle.
     """
+    if kernels_enabled():
+        return _evaluate_compiled(designs, poses, cycle)
     post = postures(designs, poses, cycle)
     batch, p, ok, reason = post.batch, post.poses, post.ok.copy(), post.reason.copy()
     nd, npose = p.shape[:2]
@@ -182,4 +185,46 @@ def evaluate_stiffness(designs, poses=None, *, cycle: int | None = None) -> Stif
         singularity_margin_deg=parallel_singularity_margin(post.theta, p[..., 3]),
         ok=ok,
         reason=reason,
+    )
+
+
+_SINGULAR = "singular stiffness (a mechanism not restrained by any member)"
+#: the reasons of the compiled path's status codes (`model.kernels.smg`); 1: the design's own
+_STATUS_REASONS = np.array(
+    ["", None] + [f"pose unreachable by limb {limb}" for limb in LIMBS]
+    + [f"{joint} Π-joint of limb {limb} flattened" for limb in LIMBS for joint in JOINTS] + [_SINGULAR],
+    dtype=object)
+
+
+def _evaluate_compiled(designs, poses, cycle) -> StiffnessResult:
+    """`evaluate_stiffness` by the compiled kernel :func:`model.kernels.smg.smg_stiffness_batch`:
+    one pass over the design-poses, the batch packed once (`DesignBatch.kernel_arrays`)."""
+    from ..kernels.indices import indices_batch
+    from ..kernels.smg import smg_stiffness_batch
+
+    batch = as_batch(designs)
+    p = _poses(batch, poses, cycle)
+    nd, npose = p.shape[:2]
+    pk = p[:1] if nd > 1 and p.strides[0] == 0 else p  # poses shared by every design
+    pk = np.ascontiguousarray(pk, dtype=float)
+    k = np.empty((nd, npose, 6, 6))
+    theta = np.empty((nd, npose, 2, 4))
+    shear = np.empty((nd, npose, 2, 2))
+    scal = np.empty((nd, npose, 4))
+    margin = np.empty((nd, npose))
+    code = np.empty((nd, npose), dtype=np.int64)
+    smg_stiffness_batch(*batch.kernel_arrays, pk, k, theta, shear, margin, code)
+    indices_batch(k.reshape((-1, 6, 6)), scal.reshape((-1, 4)))
+    ok = code == 0
+    if ok.all():
+        reason = np.full((nd, npose), "", dtype=object)
+    else:
+        reason = _STATUS_REASONS[code]
+        own = code == 1
+        if own.any():
+            reason[own] = np.broadcast_to(batch.reason[:, None], (nd, npose))[own]
+    return StiffnessResult(
+        names=list(batch.names), poses=p, K=k, kappa_t=scal[..., 0], kappa_r=scal[..., 1],
+        lambda_min_k22=scal[..., 2], lambda_min_k11=scal[..., 3], theta=theta, shear_deg=shear,
+        singularity_margin_deg=margin, ok=ok, reason=reason,
     )

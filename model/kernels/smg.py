@@ -1,0 +1,345 @@
+"""The SMG's fast path, compiled: inverse kinematics, the Π-joints at the posture, each limb's
+condensation to the platform and the 6×6 at P (thesis (3.32)–(3.40)) with its indices
+((3.42)–(3.49)), design-pose by design-pose.  The same algorithm as the NumPy reference
+(:func:`model.smg.evaluate.evaluate_stiffness` with ``SMG_KERNELS=numpy``), which the tests
+compare it with (1e-12 scaled):
+
+* inverse kinematics of MODEL.md §4 (:func:`model.smg.kinematics.inverse_kinematics`), the shear
+  angles, the flattened test ``|cos(θ − α − 90°)| < FLATTENED_TOL`` and the parallel-singularity
+  margin (§7);
+* each Π-joint in its joint frame (x = d, y = n × d, z = n) as Σ_m Tᵀ K_m T over its articulated
+  members (3.29), T the transfer (3.10) to the member's hinge points ``ℓ (s/2) q + b n`` with
+  ``q = (cos ψ, sin ψ, 0)``, ψ = θ − α; the proximal joint as the grounded 6×6 on the elbow
+  bracket; both turned to the limb frame (u_J, n_J, e_z);
+* per limb, the elbow bracket condensed (a 6×6 elimination without pivoting, the reference's
+  pivot test ``pivot > 1e-13 max diag K_cc``), then the wrist bracket's revolute γ about e_z
+  through A_J, the result referred to P and turned to F0; the two limbs summed (3.40).
+
+The indices are :func:`model.kernels.indices.indices_batch`'s, called after this kernel: a compiled
+function that calls one in another file would keep a stale copy of it in numba's cache, which
+tracks only its own file.
+
+Status codes per item (`STATUS_*`): 0 ok, 1 the design is invalid, 2/3 unreachable by limb I/II,
+4..7 the proximal/distal Π-joint of limb I, then of limb II, flattened, 8 singular stiffness.
+Lengths m, angles rad (shear in degrees on output), K in SI with rotations first.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._jit import jit
+
+__all__ = ["smg_stiffness_batch", "GEO_FIELDS", "STATUS_OK", "STATUS_DESIGN", "STATUS_UNREACHABLE",
+           "STATUS_FLAT", "STATUS_SINGULAR"]
+
+#: the per-design row of `geo`: the §4 lengths, α (limb I prox, dist, limb II prox, dist), valid
+GEO_FIELDS = ("l0", "l1", "a1", "l2", "l3", "w_II", "a_II", "a_I", "h", "alpha_I_p", "alpha_I_d", "alpha_II_p",
+              "alpha_II_d", "valid")
+STATUS_OK, STATUS_DESIGN, STATUS_UNREACHABLE, STATUS_FLAT, STATUS_SINGULAR = 0, 1, 2, 4, 8
+FLATTENED_TOL = 1e-3  # = model.members.pi_joint.FLATTENED_TOL (checked by the tests)
+_TWO_PI = 2.0 * np.pi
+_DEG = 180.0 / np.pi
+
+
+@jit
+def _wrap(a):
+    """π − mod(π − a, 2π) with NumPy's (floored) modulo."""
+    t = np.pi - a
+    m = np.fmod(t, _TWO_PI)
+    if m != 0.0 and m < 0.0:
+        m += _TWO_PI
+    return np.pi - m
+
+
+@jit
+def _ik(geo, pose, theta):
+    """theta (2, 4) for one pose (4,); returns (limb I reachable, limb II reachable)."""
+    l0, l1, a1, l2, l3, w_ii, a_ii, a_i, h = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5], geo[6], geo[7], geo[8]
+    phi = pose[3]
+    mx, my = np.cos(phi), np.sin(phi)
+    tx, ty, tz = pose[0], pose[1], pose[2] - h
+    r0 = False
+    r1 = False
+    for j in range(2):
+        arm = -a_i if j == 0 else a_ii
+        ax, ay, az = tx + arm * mx, ty + arm * my, tz
+        dx = ax - (0.0 if j == 0 else l0)
+        dy = ay
+        rho = np.hypot(dx, dy)
+        t1 = np.arctan2(dy, dx)
+        w = 0.0 if j == 0 else w_ii
+        r = rho - l1 - w
+        v = az - a1
+        c = (r * r + v * v - l2 * l2 - l3 * l3) / (2 * l2 * l3)
+        ok = np.isfinite(c) and abs(c) < 1.0 - 1e-12 and rho > 1e-12
+        if j == 0:
+            r0 = ok
+        else:
+            r1 = ok
+        if ok:
+            big_d = np.arccos(c)
+            t2 = np.arctan2(v, r) + np.arctan2(l3 * np.sin(big_d), l2 + l3 * np.cos(big_d))
+            theta[j, 0] = t1
+            theta[j, 1] = t2
+            theta[j, 2] = t2 - big_d
+            theta[j, 3] = _wrap(phi - t1 + (0.0 if j == 0 else np.pi))
+        else:
+            for i in range(4):
+                theta[j, i] = np.nan
+    return r0, r1
+
+
+@jit
+def _margin_deg(theta, phi):
+    """The parallel-singularity margin (deg) of :func:`model.smg.kinematics.parallel_singularity_margin`."""
+    u0x, u0y = np.cos(theta[0, 0]), np.sin(theta[0, 0])
+    u1x, u1y = np.cos(theta[1, 0]), np.sin(theta[1, 0])
+    t0, t1 = np.tan(theta[0, 2]), np.tan(theta[1, 2])
+    ax, ay = t0 * u0x - t1 * u1x, t0 * u0y - t1 * u1y
+    c = abs(ax * -np.sin(phi) + ay * np.cos(phi)) / np.sqrt(ax * ax + ay * ay)
+    if c == c:
+        c = min(max(c, 0.0), 1.0)
+    return np.arccos(c) * _DEG
+
+
+@jit
+def _transfer_congruence(k, n, r0, r1, r2):
+    """k (n, n), n = 6 or 12, in place: Tᵀ k T with T = diag(W, W), ``W [θ; δ] = [θ; δ + θ × r]``
+    (3.10) at every 6-block: each θ column (row) gains r × its δ column (row)."""
+    for e in range(n // 6):
+        b = 6 * e
+        for i in range(n):
+            y0, y1, y2 = k[i, b + 3], k[i, b + 4], k[i, b + 5]
+            k[i, b] += r1 * y2 - r2 * y1
+            k[i, b + 1] += r2 * y0 - r0 * y2
+            k[i, b + 2] += r0 * y1 - r1 * y0
+    for e in range(n // 6):
+        b = 6 * e
+        for j in range(n):
+            z0, z1, z2 = k[b + 3, j], k[b + 4, j], k[b + 5, j]
+            k[b, j] += r1 * z2 - r2 * z1
+            k[b + 1, j] += r2 * z0 - r0 * z2
+            k[b + 2, j] += r0 * z1 - r1 * z0
+
+
+@jit
+def _pi_joint_limb(kart, mem, psi, link, grounded, length, dv, buf, work, out):
+    """One Π-joint in the limb frame at short-side angle ψ (rad) and link angle θ (rad).
+
+    kart (M, 12, 12) articulated members in the joint frame; mem (M, 3) rows [ℓ s/2, b, active];
+    grounded: only body 2's 6×6 (body 1 held), referred to c2; length: the member length L (m)
+    by which to scale kart given at unit length (`model.members.properties.length_scaling`:
+    K(L) = D K(1) D, d = L^-1/2 for rotations and the axial displacement, L^-3/2 for the two
+    transverse ones), NaN when kart is at its length.  out (n, n), n = 6 or 12; dv (12,), buf,
+    work (12, 12) scratch.  Joint frame → limb frame: R = [d, n × d, n] = [[c, s, 0], [0, 0, 1], [s, −c, 0]]."""
+    n = 6 if grounded else 12
+    off = 6 if grounded else 0
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = 0.0
+    cq, sq = np.cos(psi), np.sin(psi)
+    ne = n // 6
+    scaled = length == length
+    if scaled:
+        r_, t_ = length ** -0.5, length ** -1.5
+        for i in range(12):
+            dv[i] = t_ if i % 6 == 4 or i % 6 == 5 else r_
+    for m in range(kart.shape[0]):
+        if mem[m, 2] == 0.0:
+            continue
+        if scaled:
+            for i in range(off, 12):
+                for j in range(off, 12):
+                    buf[i, j] = (dv[i] * dv[j]) * kart[m, i, j]
+            km = buf
+        else:
+            km = kart[m]
+        r0, r1, r2 = mem[m, 0] * cq, mem[m, 0] * sq, mem[m, 1]
+        # K T into work: each θ column gains r × its δ column (3.10)
+        for i in range(n):
+            ki = km[off + i]
+            for e in range(ne):
+                b = 6 * e
+                y0, y1, y2 = ki[off + b + 3], ki[off + b + 4], ki[off + b + 5]
+                work[i, b] = ki[off + b] + r1 * y2 - r2 * y1
+                work[i, b + 1] = ki[off + b + 1] + r2 * y0 - r0 * y2
+                work[i, b + 2] = ki[off + b + 2] + r0 * y1 - r1 * y0
+                work[i, b + 3] = y0
+                work[i, b + 4] = y1
+                work[i, b + 5] = y2
+        # out += Tᵀ (K T): each θ row gains r × its δ row
+        for e in range(ne):
+            b = 6 * e
+            for j in range(n):
+                z0, z1, z2 = work[b + 3, j], work[b + 4, j], work[b + 5, j]
+                out[b, j] += work[b, j] + r1 * z2 - r2 * z1
+                out[b + 1, j] += work[b + 1, j] + r2 * z0 - r0 * z2
+                out[b + 2, j] += work[b + 2, j] + r0 * z1 - r1 * z0
+                out[b + 3, j] += z0
+                out[b + 4, j] += z1
+                out[b + 5, j] += z2
+    c, s = np.cos(link), np.sin(link)
+    for b in range(n // 3):  # rows: D K
+        i = 3 * b
+        for j in range(n):
+            v0, v1, v2 = out[i, j], out[i + 1, j], out[i + 2, j]
+            out[i, j] = c * v0 + s * v1
+            out[i + 1, j] = v2
+            out[i + 2, j] = s * v0 - c * v1
+    for b in range(n // 3):  # columns: (D K) Dᵀ
+        j = 3 * b
+        for i in range(n):
+            v0, v1, v2 = out[i, j], out[i, j + 1], out[i, j + 2]
+            out[i, j] = c * v0 + s * v1
+            out[i, j + 1] = v2
+            out[i, j + 2] = s * v0 - c * v1
+
+
+@jit
+def _limb_condense(kp, kd, ox, oz, w, lx, ly, lz, e, x, kw, v, out):
+    """One limb's 6×6 at the platform point (lx, ly, lz), limb frame; False if K_cc is singular.
+
+    kp (6, 6) the proximal spring on the EB at O_J2; kd (12, 12) the distal joint between the EB
+    (O_J2) and the WB (O_J3 = (ox, 0, oz)); the WB turns about e_z through A_J = O_J3 + w u
+    (its screw at O_J3 s = [e_z; (0, −w, 0)]).  e, x, kw (6, 6), v (6,) scratch; out (6, 6)."""
+    for i in range(6):
+        for j in range(6):
+            e[i, j] = kp[i, j] + kd[i, j]
+            x[i, j] = kd[i, 6 + j]
+            kw[i, j] = kd[6 + i, 6 + j]
+    # s = [0, 0, 1, 0, −w, 0]: sᵀ F s (γ's diagonal, part of K_cc's scale)
+    sfs = kw[2, 2] - w * (kw[2, 4] + kw[4, 2]) + w * w * kw[4, 4]
+    scale = abs(sfs)
+    for i in range(6):
+        scale = max(scale, abs(e[i, i]))
+    if not scale > 0:
+        return False
+    tol = 1e-13 * scale
+    for p in range(6):  # elimination without pivoting (SPD), X = E⁻¹ C
+        piv = e[p, p]
+        if not piv > tol:
+            return False
+        for r in range(p + 1, 6):
+            f = e[r, p] / piv
+            for c in range(p + 1, 6):
+                e[r, c] -= f * e[p, c]
+            for c in range(6):
+                x[r, c] -= f * x[p, c]
+    for p in range(5, -1, -1):
+        for c in range(6):
+            acc = x[p, c]
+            for j in range(p + 1, 6):
+                acc -= e[p, j] * x[j, c]
+            x[p, c] = acc / e[p, p]
+    for i in range(6):  # K_w = F − Cᵀ X (the WB's grounded 6×6 at O_J3)
+        for j in range(6):
+            acc = kw[i, j]
+            for t in range(6):
+                acc -= kd[t, 6 + i] * x[t, j]
+            kw[i, j] = acc
+    for i in range(6):
+        v[i] = kw[i, 2] - w * kw[i, 4]
+    sig = v[2] - w * v[4]
+    if not sig > tol:
+        return False
+    for i in range(6):
+        for j in range(6):
+            out[i, j] = kw[i, j] - v[i] * v[j] / sig
+    _transfer_congruence(out, 6, ox - lx, -ly, oz - lz)  # referred to the platform point
+    return True
+
+
+@jit
+def smg_stiffness_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, poses, k_out, theta_out, shear_out, margin_out,
+                        code_out):
+    """The SMG's 6×6 at P and indices for nd designs × npose poses.
+
+    geo (nd, 14) rows of `GEO_FIELDS`; kart_p (nd, Mp, 12, 12), kart_d (nd, Md, 12, 12) the
+    articulated members of the proximal and distal Π-joints (joint frame), mem_p (nd, Mp, 3),
+    mem_d (nd, Md, 3) rows [ℓ s/2, b, active]; or kart_p, kart_d (1, M, 12, 12) shared at unit
+    length, scaled to lengths (nd, 2) = (l2, l3) (NaN: not shared); poses (1 or nd, npose, 4) (x, y, z, φ).
+    Writes k_out (nd, npose, 6, 6) (NaN unless ok), theta_out (nd, npose, 2, 4) rad,
+    shear_out (nd, npose, 2, 2) deg, margin_out (nd, npose) the singularity margin (deg), and
+    code_out (nd, npose) the status (module doc)."""
+    nd = geo.shape[0]
+    npose = poses.shape[1]
+    shared = poses.shape[0] == 1
+    work = np.empty((12, 12))
+    kp = np.empty((6, 6))
+    kd = np.empty((12, 12))
+    e = np.empty((6, 6))
+    x = np.empty((6, 6))
+    kw = np.empty((6, 6))
+    kl = np.empty((6, 6))
+    kt = np.zeros((6, 6))
+    v6 = np.empty(6)
+    buf = np.empty((12, 12))
+    dv = np.empty(12)
+    for d in range(nd):
+        g = geo[d]
+        for ip in range(npose):
+            pose = poses[0 if shared else d, ip]
+            th = theta_out[d, ip]
+            reach0, reach1 = _ik(g, pose, th)
+            code = 0 if g[13] != 0.0 else STATUS_DESIGN
+            if code == 0 and not reach0:
+                code = STATUS_UNREACHABLE
+            if code == 0 and not reach1:
+                code = STATUS_UNREACHABLE + 1
+            for j in range(2):
+                for k in range(2):
+                    sh = th[j, 1 + k] - g[9 + 2 * j + k] - np.pi / 2
+                    shear_out[d, ip, j, k] = sh * _DEG
+                    if code == 0 and abs(np.cos(sh)) < FLATTENED_TOL:
+                        code = STATUS_FLAT + 2 * j + k
+            margin_out[d, ip] = _margin_deg(th, pose[3])
+            ko = k_out[d, ip]
+            if code == 0:
+                for i in range(6):
+                    for jj in range(6):
+                        kt[i, jj] = 0.0
+                l0, l1, a1, l2, l3 = g[0], g[1], g[2], g[3], g[4]
+                for j in range(2):
+                    t1, t2, t3 = th[j, 0], th[j, 1], th[j, 2]
+                    dk = 0 if kart_p.shape[0] == 1 else d
+                    _pi_joint_limb(kart_p[dk], mem_p[d], t2 - g[9 + 2 * j], t2, True, lengths[d, 0], dv, buf, work, kp)
+                    _pi_joint_limb(kart_d[dk], mem_d[d], t3 - g[10 + 2 * j], t3, False, lengths[d, 1], dv, buf,
+                                   work, kd)
+                    c1, s1 = np.cos(t1), np.sin(t1)
+                    px = pose[0] - (0.0 if j == 0 else l0)
+                    py, pz = pose[1], pose[2]
+                    lx, ly = c1 * px + s1 * py, -s1 * px + c1 * py  # P in the limb frame
+                    ox = l1 + l2 * np.cos(t2) + l3 * np.cos(t3)
+                    oz = a1 + l2 * np.sin(t2) + l3 * np.sin(t3)
+                    w = 0.0 if j == 0 else g[5]
+                    if not _limb_condense(kp, kd, ox, oz, w, lx, ly, pz, e, x, kw, v6, kl):
+                        code = STATUS_SINGULAR
+                        break
+                    for b in range(2):  # to F0: rows then columns, R_z(θ1)
+                        i = 3 * b
+                        for jj in range(6):
+                            v0, v1 = kl[i, jj], kl[i + 1, jj]
+                            kl[i, jj] = c1 * v0 - s1 * v1
+                            kl[i + 1, jj] = s1 * v0 + c1 * v1
+                    for b in range(2):
+                        jj = 3 * b
+                        for i in range(6):
+                            v0, v1 = kl[i, jj], kl[i, jj + 1]
+                            kl[i, jj] = c1 * v0 - s1 * v1
+                            kl[i, jj + 1] = s1 * v0 + c1 * v1
+                    for i in range(6):
+                        for jj in range(6):
+                            kt[i, jj] += kl[i, jj]
+            if code == 0:
+                for i in range(6):
+                    for jj in range(6):
+                        v = 0.5 * (kt[i, jj] + kt[jj, i])
+                        if not np.isfinite(v):
+                            code = STATUS_SINGULAR
+                        ko[i, jj] = v
+            if code != 0:
+                for i in range(6):
+                    for jj in range(6):
+                        ko[i, jj] = np.nan
+            code_out[d, ip] = code
