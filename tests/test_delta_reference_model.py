@@ -37,6 +37,8 @@ _REFERENCE = {
     "reference_pose": {"x": 0.0, "y": 0.0, "z": 0.75},
 }
 _SHARED = Path(__file__).resolve().parents[2] / "shared" / "design" / "delta-reference.json"
+if not _SHARED.exists():  # a checkout without the specification beside it: its snapshot in tests/reference/spec
+    _SHARED = Path(__file__).resolve().parent / "reference" / "spec" / "delta-reference.json"
 POSES = [(0.0, 0.0, 0.75), (0.1, 0.0, 0.8), (-0.05, 0.1, 0.8), (0.0, -0.15, 0.7), (0.12, 0.12, 0.85),
          (0.0, 0.0, 0.9)]
 
@@ -44,13 +46,12 @@ POSES = [(0.0, 0.0, 0.75), (0.1, 0.0, 0.8), (-0.05, 0.1, 0.8), (0.0, -0.15, 0.7)
 @pytest.fixture(scope="module")
 def ref():
     d = dm.load_delta(_REFERENCE)
-    if _SHARED.exists():
-        shared = dm.load_delta(_SHARED)
-        for key in ("geometry", "materials", "upper_arm", "forearm", "actuator", "reference_pose"):
-            assert shared[key] == d[key], key
-        for body in ("elbow", "platform"):
-            for key in ("mass", "com", "inertia_diag"):
-                assert shared["bodies"][body][key] == d["bodies"][body][key]
+    shared = dm.load_delta(_SHARED)
+    for key in ("geometry", "materials", "upper_arm", "forearm", "actuator", "reference_pose"):
+        assert shared[key] == d[key], key
+    for body in ("elbow", "platform"):
+        for key in ("mass", "com", "inertia_diag"):
+            assert shared["bodies"][body][key] == d["bodies"][body][key]
     return d
 
 
@@ -492,3 +493,24 @@ def test_reference_results_is_json_ready(ref):
     assert first["reachable"] and np.array(first["K"]).shape == (6, 6) and len(first["frequencies_hz"]) == 6
     assert first["theta_deg"] == pytest.approx([18.552753] * 3, abs=1e-6)
     assert second["reachable"] is False and "K" not in second
+
+
+def test_the_fe_mass_model_has_the_bodys_mass_centre_and_inertia():
+    """The reference model's point masses for a body with an offset centre of mass, unequal principal
+    inertias and turned principal axes: their total mass, first moment and inertia tensor about the
+    centre of mass are the body's, by the definitions Σm, Σm r, Σm (|ρ|² 1 − ρ ρᵀ)."""
+    rng = np.random.default_rng(3)
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    axes = q.T  # rows: principal axes
+    com = np.array([0.01, -0.02, 0.015])
+    mass, moments = 0.7, np.array([1.0e-3, 3.0e-3, 2.5e-3])
+    pts = dm._rigid_body_point_masses(mass, com, axes, moments)
+    m = np.array([w for _, w in pts])
+    r = np.array([p for p, _ in pts])
+    assert np.all(m >= 0) and m.sum() == pytest.approx(mass, rel=1e-14)
+    assert np.allclose((m[:, None] * r).sum(0) / mass, com, rtol=0, atol=1e-15)
+    rho = r - com
+    inertia = sum(w * (p @ p * np.eye(3) - np.outer(p, p)) for w, p in zip(m, rho))
+    assert np.allclose(inertia, axes.T @ np.diag(moments) @ axes, rtol=0, atol=1e-15)
+    with pytest.raises(ValueError, match="triangle"):
+        dm._rigid_body_point_masses(mass, com, axes, [1e-3, 1e-3, 5e-3])

@@ -99,7 +99,9 @@ def test_a_batch_of_designs_equals_the_designs_one_by_one():
 
 def test_the_packaged_delta_is_the_specifications_file():
     shared = Path(__file__).resolve().parents[2] / "shared" / "design" / "delta-reference.json"
+    snapshot = Path(__file__).resolve().parent / "reference" / "spec" / "delta-reference.json"
     packaged = json.loads(REFERENCE.read_text(encoding="utf-8"))
-    if shared.exists():  # the specification's copy, beside the checkout (as in CI)
+    assert json.loads(snapshot.read_text(encoding="utf-8")) == packaged  # the specification's file as vendored
+    if shared.exists():  # and the specification itself, beside the checkout: the snapshot is current
         assert json.loads(shared.read_text(encoding="utf-8")) == packaged
     assert DeltaDesign.model_validate(packaged).name == "delta-reference"

@@ -20,9 +20,11 @@ def test_interchange_round_trip_and_shared_reference_file(tmp_path):
     from pathlib import Path
 
     shared = Path(__file__).resolve().parents[2] / "shared" / "design" / "reference-design.json"
+    snapshot = Path(__file__).resolve().parent / "reference" / "spec" / "reference-design.json"
     d = preset()
-    if shared.exists():  # the specification's copy, beside the checkout
-        assert SMGDesign.model_validate(json.loads(shared.read_text())) == d
+    assert SMGDesign.model_validate(json.loads(snapshot.read_text())) == d  # the specification's file as vendored
+    if shared.exists():  # and the specification itself, beside the checkout: the snapshot is current
+        assert json.loads(shared.read_text()) == json.loads(snapshot.read_text())
     again = SMGDesign.model_validate(json.loads(json.dumps(d.to_interchange())))
     assert again == d
 

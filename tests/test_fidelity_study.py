@@ -78,8 +78,7 @@ def test_variant_files_match_the_study():
     for name, build in ((fs.VARIANT_NAME, fs.clamped_distal_variant),
                         (fs.PROTOTYPE_VARIANT_NAME, fs.prototype_clamped_variant)):
         path = fs.OUT / f"{name}.json"
-        if not path.exists():
-            pytest.skip("run python -m studies.fidelity to write the variant files")
+        assert path.exists(), "the variant files are committed (python -m studies.fidelity writes them)"
         data = json.loads(path.read_text(encoding="utf-8"))
         assert SMGDesign.model_validate(data) == build()
         assert data["distal"]["locked_hinges"] == "all"

@@ -32,6 +32,8 @@ from dataclasses import dataclass
 from functools import cache
 from importlib import resources
 
+from functools import lru_cache
+
 import numpy as np
 
 from .kinematics import GeometryArrays, inverse_kinematics
@@ -98,6 +100,15 @@ def _radial_interval(v, dmin, dmax, bmin, bmax):
     return lo, hi, ok
 
 
+@lru_cache(maxsize=16)
+def _gauss_legendre(nodes: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss–Legendre nodes and weights on [−1, 1] (computed once per count: an eigenproblem)."""
+    x, w = np.polynomial.legendre.leggauss(nodes)
+    x.flags.writeable = False
+    w.flags.writeable = False
+    return x, w
+
+
 def workspace_volume(g: GeometryArrays, limits: WorkspaceLimits | None = None, nodes: int = NODES) -> np.ndarray:
     """Workspace volume (m³) of each design: (...) for geometry arrays (...)."""
     lim = limits or default_limits()
@@ -106,7 +117,7 @@ def workspace_volume(g: GeometryArrays, limits: WorkspaceLimits | None = None, n
     # heights of P: v = z_P − h − a1 (the same for both limbs) in (0, dmax sin βmax)
     top = col(np.asarray(dmax)[..., 0] * np.sin(np.asarray(bmax)[..., 0]))
     bottom = col(np.asarray(dmin)[..., 0] * np.sin(np.asarray(bmin)[..., 0])) * 0.0
-    x, w = np.polynomial.legendre.leggauss(nodes)
+    x, w = _gauss_legendre(nodes)
     v = bottom + (top - bottom) * (x + 1) / 2  # (..., nodes)
     lo, hi, ok = _radial_interval(v, dmin, dmax, bmin, bmax)
     c_i = col(g.l1)
