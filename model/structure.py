@@ -44,6 +44,8 @@ __all__ = ["MemberEnd", "FlexibleMember", "RigidBody", "GroundedSpring", "Struct
 GROUND = "ground"
 #: eigenvalues of a member's β block below this fraction of its largest are idle freedoms
 IDLE_TOL = 1e-10
+#: items per chunk of the compiled assembly (its Hessians, 6 kB each for the Delta, stay in the L2 cache)
+_CHUNK = 256
 #: the stiffness that sends a freedom locked in some items of a batch to an infinite frequency
 LOCKED_STIFFNESS = 1e200
 
@@ -170,74 +172,142 @@ class Structure:
         shape = np.broadcast_shapes(*(np.shape(i) for i in idle)) if idle else ()
         return asm, np.stack([np.broadcast_to(i, shape) for i in idle], axis=-1) if idle else np.zeros(shape + (0,))
 
-    def compiled_forms(self, mass: bool = False, lumped: bool = False):
+    def compiled_forms(self, mass: bool = False, lumped: bool = False, keep=None):
         """The Hessian (and with `mass` the mass matrix) of :meth:`assembly` by the compiled
         kernels (:mod:`model.kernels.condensation`), each member articulated in the kernel:
-        (asm, h (..., n, n), m (..., n, n) or None, idle (..., n_members))."""
-        from .kernels.condensation import add_member, flat, plate_map
+        (asm, h (..., n, n), m (..., n, n) or None, idle (..., n_members)); with `keep` (indices, or a body's name)
+        h condensed to them instead (3.26, NaN where K_cc is singular), chunk by chunk of items
+        while each chunk's Hessians are in cache (the full (..., n, n) never built).  Each end plate's
+        map is its body's map at the body's reference point (built once per body) and the
+        transfer to the plate point, applied in the kernel (3.17)."""
+        from .kernels.condensation import add_member, flat, plate_map, schur_spd
 
         asm = Assembly()
         bodies = self._bodies(asm)
-        springs = []  # (k, s_i, s_j, end_i, end_j | None)
+        springs = []  # (k, s_i, s_j, (body, point) of end i, of end j | None)
         for mb in self.members:
             springs.append((np.asarray(mb.k, dtype=float), mb.end_i.screws(), mb.end_j.screws(),
-                            asm.attach(bodies[mb.end_i.body], mb.end_i.point),
-                            asm.attach(bodies[mb.end_j.body], mb.end_j.point)))
+                            (mb.end_i.body, mb.end_i.point), (mb.end_j.body, mb.end_j.point)))
         for sp in self.springs:
-            end_j = None if sp.other is None else asm.attach(bodies[sp.other], sp.point)
-            springs.append((np.asarray(sp.k, dtype=float), None, None, asm.attach(bodies[sp.body], sp.point), end_j))
+            springs.append((np.asarray(sp.k, dtype=float), None, None, (sp.body, sp.point),
+                            None if sp.other is None else (sp.other, sp.point)))
         if mass:
             self._inertias(asm, bodies, lumped)
         shapes = []
         for k, s_i, s_j, e_i, e_j in springs:
             shapes.append(k.shape[:-2])
             shapes += [x.shape[:-2] for x in (s_i, s_j) if x is not None]
-            for e in (e_i, e_j):
-                shapes += [t.shape[:-2] for t in (e.terms.values() if e is not None else ()) if t is not None]
+            shapes += [np.shape(e[1])[:-1] for e in (e_i, e_j) if e is not None]
+        shapes += [np.shape(bodies[b].ref)[:-1] for b in bodies]
+        for bd in bodies.values():
+            shapes += [t.shape[:-2] for t in bd.terms.values() if t is not None]
         shapes += [np.shape(p)[:-1] for p in asm._locks.values()]
         for m6, e, _, _ in asm._inertias:
             shapes += [m6.shape[:-2]] + [t.shape[:-2] for t in e.terms.values() if t is not None]
         shape = np.broadcast_shapes(*shapes)
         nb = int(np.prod(shape, dtype=int))
         off, sizes, n = asm.offsets(), asm.sizes, asm.size
-        none = np.zeros((nb, 6, 0))
+        none = np.zeros((1, 6, 0))
         no_idx = np.zeros(0, dtype=np.int64)
+        eye = np.zeros((1, 0, 0))  # the identity map (a free body's own coordinates)
+        origin = np.zeros((1, 3))
+        maps = {}
 
-        def add(h, k, s_i, s_j, e_i, e_j, idle):
-            if k.shape[-1] == 6:  # one plate: the 12×12 with an empty second end
-                k = np.concatenate([np.concatenate([k, np.zeros(k.shape)], -1), np.zeros(k.shape[:-1] + (12,))], -2)
-            t_i, i_i = plate_map(e_i.terms, off, sizes, shape)
-            t_j, i_j = plate_map(e_j.terms, off, sizes, shape) if e_j is not None else (none, no_idx)
+        def body_map(name):
+            """A body's map at its reference point: (M (B, 6, c) or the identity, indices (c,))."""
+            if name not in maps:
+                terms = bodies[name].terms
+                if len(terms) == 1 and next(iter(terms.values())) is None:
+                    g = next(iter(terms))
+                    maps[name] = (eye, np.arange(off[g], off[g] + sizes[g], dtype=np.int64))
+                elif not terms:
+                    maps[name] = (none, no_idx)
+                else:
+                    maps[name] = plate_map(terms, off, sizes, shape)
+            return maps[name]
+
+        def end_args(e):
+            if e is None:
+                return none, origin, no_idx
+            name, point = e
+            m_e, idx = body_map(name)
+            if not idx.size:
+                return none, origin, no_idx
+            r = np.asarray(point, dtype=float) - np.asarray(bodies[name].ref, dtype=float)
+            return m_e, flat(r, shape, (3,)), idx
+
+        def pad(k):  # one plate: the 12×12 with an empty second end
+            if k.shape[-1] == 12:
+                return k
+            return np.concatenate([np.concatenate([k, np.zeros(k.shape)], -1), np.zeros(k.shape[:-1] + (12,))], -2)
+
+        def member_args(k, s_i, s_j, e_i, e_j):
             s_i = none if s_i is None else flat(s_i, shape, s_i.shape[-2:])
             s_j = none if s_j is None else flat(s_j, shape, s_j.shape[-2:])
-            add_member(h, flat(k, shape, (12, 12)), s_i, s_j, t_i, i_i, t_j, i_j, IDLE_TOL, idle)
+            return (flat(pad(k), shape, (12, 12)), s_i, s_j, *end_args(e_i), *end_args(e_j))
 
-        h = np.zeros((nb, n, n))
-        idle = np.zeros((nb, len(self.members)), dtype=np.int64)
-        scratch = np.zeros(nb, dtype=np.int64)
-        for i, (k, s_i, s_j, e_i, e_j) in enumerate(springs):
-            out = np.zeros(nb, dtype=np.int64) if i < len(self.members) else scratch
-            add(h, k, s_i, s_j, e_i, e_j, out)
-            if i < len(self.members):
-                idle[:, i] = out
-        h = asm.apply_locks(h.reshape(shape + (n, n)))
-        m = None
+        stiff = [member_args(*sp) for sp in springs]
+        inert = []
         if mass:
-            m = np.zeros((nb, n, n))
             for m6, e, _, _ in asm._inertias:
-                add(m, m6, None, None, e, None, scratch)
-            m = m.reshape(shape + (n, n))
-        return asm, h, m, idle.reshape(shape + (len(self.members),))
+                t, idx = plate_map(e.terms, off, sizes, shape)
+                inert.append((flat(pad(m6), shape, (12, 12)), none, none, t, flat(origin, shape, (3,)), idx,
+                              none, origin, no_idx))
+        locks = [(np.arange(off[g], off[g] + sizes[g]), flat(passive.astype(float), shape, (sizes[g],)))
+                 for g, passive in asm._locks.items()]
+        n_mem = len(self.members)
+        idle = np.zeros((nb, n_mem), dtype=np.int64)
+        scratch = np.zeros(nb, dtype=np.int64)
+        if keep is not None:
+            keep = np.asarray(asm.indices(keep) if isinstance(keep, str) else keep, dtype=np.int64)
+            cond = np.setdiff1d(np.arange(n), keep).astype(np.int64)
+            out = np.empty((nb, keep.size, keep.size))
+            bad = np.empty(nb, dtype=np.bool_)
+            h = np.empty((min(nb, _CHUNK), n, n))
+        else:
+            h = np.empty((nb, n, n))
+        m = np.empty((nb, n, n)) if mass else None
+
+        def part(a, sl):
+            return a[sl] if a.ndim >= 2 and a.shape[0] == nb else a
+
+        for start in range(0, nb, _CHUNK):  # a chunk of items through every spring: its Hessians stay in cache
+            sl = slice(start, min(start + _CHUNK, nb))
+            hc = h[: sl.stop - sl.start] if keep is not None else h[sl]
+            hc[...] = 0.0
+            for i, args in enumerate(stiff):
+                out_idle = np.zeros(sl.stop - sl.start, dtype=np.int64) if i < n_mem else scratch[sl]
+                add_member(hc, *(part(a, sl) for a in args), IDLE_TOL, out_idle)
+                if i < n_mem:
+                    idle[sl, i] = out_idle
+            for d, passive in locks:  # as Assembly.apply_locks
+                kp = passive[sl]
+                hc[:, d, :] *= kp[:, :, None]
+                hc[:, :, d] *= kp[:, None, :]
+                hc[:, d, d] += 1.0 - kp
+            if keep is not None:
+                if cond.size:
+                    schur_spd(hc, keep, cond, out[sl], bad[sl])
+                else:
+                    out[sl] = hc[:, keep[:, None], keep[None, :]]
+            if mass:
+                mc = m[sl]
+                mc[...] = 0.0
+                for args in inert:
+                    add_member(mc, *(part(a, sl) for a in args), IDLE_TOL, scratch[sl])
+        idle = idle.reshape(shape + (n_mem,))
+        m = None if m is None else m.reshape(shape + (n, n))
+        if keep is not None:
+            return asm, out.reshape(shape + (keep.size, keep.size)), m, idle
+        return asm, h.reshape(shape + (n, n)), m, idle
 
     def cartesian_stiffness(self, tcp_body: str) -> tuple[np.ndarray, np.ndarray]:
         """The 6×6 at `tcp_body`'s reference point, every other coordinate condensed (3.40):
         (K (..., 6, 6), NaN where the structure is a mechanism; idle counts).  By the compiled
         kernels unless ``SMG_KERNELS=numpy`` (the reference: :meth:`assembly`)."""
         if kernels_enabled():
-            from .kernels.condensation import condense_compiled
-
-            asm, h, _, idle = self.compiled_forms()
-            return condense_compiled(h, asm.indices(tcp_body)), idle
+            _, k, _, idle = self.compiled_forms(keep=tcp_body)
+            return k, idle
         asm, idle = self.assembly()
         return asm.condensed(tcp_body), idle
 
@@ -292,8 +362,17 @@ UNHELD_REASON = "the platform is not held in all its freedoms (a mechanism: the 
 def unheld(k) -> np.ndarray:
     """Whether a 6×6 (…, 6, 6) leaves its body free in some direction (a mechanism in the kept
     coordinates themselves): the least eigenvalue of ``D^-½ K D^-½`` (D = diag K, so that
-    rotations and translations compare) below UNHELD_TOL; NaN items are False (reported apart)."""
+    rotations and translations compare) below UNHELD_TOL; NaN items are False (reported apart).
+    By the compiled Cholesky test (:func:`model.kernels.condensation.least_eigenvalue_below`)
+    unless ``SMG_KERNELS=numpy`` (the reference: the eigenvalues)."""
     k = np.asarray(k, dtype=float)
+    if kernels_enabled() and k.ndim >= 2:
+        from .kernels.condensation import least_eigenvalue_below
+
+        flat_k = np.ascontiguousarray(k.reshape((-1,) + k.shape[-2:]))
+        out = np.empty(flat_k.shape[0], dtype=np.bool_)
+        least_eigenvalue_below(flat_k, UNHELD_TOL, out)
+        return out.reshape(k.shape[:-2])
     finite = np.all(np.isfinite(k), axis=(-1, -2))
     d = np.sqrt(np.abs(np.diagonal(np.where(finite[..., None, None], k, np.eye(6)), axis1=-2, axis2=-1)))
     d = np.where(d > 0, d, 1.0)

@@ -200,3 +200,71 @@ def test_kernels_work_where_no_cache_can_be_written(tmp_path):
                          timeout=300)
     assert abs(float(out.stdout) / float(ref.stdout) - 1) < 1e-12
     assert not any((tmp_path / "model" / "kernels").glob("*.nbi"))
+
+
+def test_many_chunks_of_items_are_the_numpy_engine(monkeypatch):
+    """A batch over several of the compiled assembly's chunks (two full, one partial): the same 6×6
+    and idle counts item by item, so no chunk reads another's data."""
+    from model.structure import _CHUNK
+
+    robot = compile_robot(_delta_designs(2, 11))
+    rng = np.random.default_rng(13)
+    n = _CHUNK + _CHUNK // 2 + 7  # per design: 2 × n items, the last chunk partial
+    poses = _poses(rng, n, np.array([0.0, 0.0, 0.78]), np.array([0.2, 0.2, 0.1]))
+    fast, ref = _both(monkeypatch, lambda: robot_stiffness(robot, poses))
+    assert ref.ok.size > 2 * _CHUNK and ref.ok.all() and np.array_equal(fast.ok, ref.ok)
+    assert np.array_equal(fast.idle, ref.idle)
+    k_f, k_r = fast.K.reshape(-1, 6, 6), ref.K.reshape(-1, 6, 6)
+    assert max(_scaled(a, b) for a, b in zip(k_f, k_r)) < 1e-12
+
+
+def test_the_unheld_test_compiled_is_the_eigenvalue_test(monkeypatch):
+    """Held, barely held, unheld, rank-deficient and NaN 6×6s: the same mask as the eigenvalues."""
+    from model.structure import UNHELD_TOL, unheld
+
+    rng = np.random.default_rng(17)
+    ks = []
+    for lam_min in (1.0, 1e-3, 1e3 * UNHELD_TOL, 1e-2 * UNHELD_TOL, 0.0, -1e-6):
+        v, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+        lam = np.concatenate([[lam_min], rng.uniform(0.5, 2.0, 5)])
+        d = np.diag(rng.uniform(0.1, 1e4, 6))  # rotations and translations of unlike scales
+        ks.append(d @ (v * lam) @ v.T @ d)
+    ks.append(np.full((6, 6), np.nan))
+    ks.append(np.diag([1.0, 2.0, 3.0, 0.0, 5.0, 6.0]))  # a zero diagonal
+    ks = np.array(ks)
+    fast, ref = _both(monkeypatch, lambda: unheld(ks))
+    assert ref.tolist() == [False, False, False, True, True, True, False, True]
+    assert np.array_equal(fast, ref)
+
+
+def test_a_hessian_with_a_nan_condenses_to_nan(monkeypatch):
+    """A value that is not finite anywhere in an item's Hessian: that item NaN (as the reference),
+    its neighbours untouched."""
+    from model.assembly import condense
+    from model.kernels.condensation import condense_compiled
+
+    rng = np.random.default_rng(19)
+    a = rng.normal(size=(3, 9, 9))
+    h = a @ np.swapaxes(a, -1, -2) + 9 * np.eye(9)
+    h[1, 7, 2] = h[1, 2, 7] = np.nan  # in K_cc
+    h[2, 0, 0] = np.inf  # in K_kk
+    keep = np.array([0, 1, 2])
+    fast, ref = condense_compiled(h, keep), condense(h, keep)
+    for i in range(3):
+        assert np.array_equal(np.isfinite(fast[i]).all(), np.isfinite(ref[i]).all())
+    assert _scaled(fast[0], ref[0]) < 1e-12
+
+
+def test_the_home_configuration_is_the_identity_motion(monkeypatch):
+    """At q = 0 (Newton's start) the compiled factors skip their trigonometry: every factor's motion
+    is then exactly the reference's (the identity), twists and all, for each robot's limbs."""
+    from model.robot.kinematics import limb_chain
+
+    for designs in (_delta_designs(2, 23), [as_description(any_preset("reference"))],
+                    [as_description(any_preset("orthoglide-reference"))]):
+        robot = compile_robot(designs)
+        for li in range(len(robot.limbs)):
+            q = np.zeros((len(designs), 3, robot.n_vars[li]))
+            fast, ref = _both(monkeypatch, lambda r=robot, li=li, q=q: limb_chain(r, li, q, 1))
+            for name in ("rot", "pos", "twists"):
+                assert np.array_equal(getattr(fast, name), getattr(ref, name)), name

@@ -19,7 +19,14 @@ __all__ = ["limb_newton"]
 
 @jit
 def _exp_twist(w0, w1, w2, v0, v1, v2, q, rot, p):
-    """exp(ξ q) of a unit twist (Rodrigues; a translation when ω = 0) into rot (3, 3), p (3,)."""
+    """exp(ξ q) of a unit twist (Rodrigues; a translation when ω = 0) into rot (3, 3), p (3,);
+    at q = 0 the identity without the trigonometry (Newton's first evaluation, from home)."""
+    if q == 0.0:
+        for i in range(3):
+            p[i] = 0.0
+            for j in range(3):
+                rot[i, j] = 1.0 if i == j else 0.0
+        return
     s = np.sin(q)
     c1 = 1.0 - np.cos(q)
     k = ((0.0, -w2, w1), (w2, 0.0, -w0), (-w1, w0, 0.0))

@@ -97,7 +97,7 @@ def robot_stiffness(robot, poses=None, *, cycle: int | None = None) -> RobotStif
     p = robot_poses(r, poses, cycle)
     ik = inverse_kinematics(r, p)
     q = [np.where(ik.ok[..., None], qi, 0.0) for qi in ik.q]
-    st = robot_structure(r, q, p)
+    st = robot_structure(r, q, p, inertia=False)
     k, idle = st.cartesian_stiffness(r.spec.platform.body)
     k = np.broadcast_to(k, p.shape[:-1] + (6, 6))
     finite = np.all(np.isfinite(k), axis=(-1, -2))

@@ -102,8 +102,9 @@ def _clusters(robot: CompiledRobot) -> dict[str, tuple[str, int] | None]:
     return parent
 
 
-def robot_structure(robot: CompiledRobot, q: list[np.ndarray], pose) -> Structure:
-    """The structure at limb variables q (per limb (nd, …, nv)) and platform poses (nd, …, k)."""
+def robot_structure(robot: CompiledRobot, q: list[np.ndarray], pose, inertia: bool = True) -> Structure:
+    """The structure at limb variables q (per limb (nd, …, nv)) and platform poses (nd, …, k);
+    without `inertia` the bodies' inertia tensors are left out (None: for the stiffness alone)."""
     pose = np.asarray(pose, dtype=float)
     ax = pose.ndim - 2  # batch axes after the design axis
     motions, twists = body_motions(robot, q, pose)
@@ -165,8 +166,8 @@ def robot_structure(robot: CompiledRobot, q: list[np.ndarray], pose) -> Structur
                     k12 = np.concatenate([np.concatenate([k6, -k6], -1), np.concatenate([-k6, k6], -1)], -2)
                     springs.append(GroundedSpring(name, ref, k12, parent_name))
         com = None if home_com is None else _apply(rot, pos, _col(home_com, ax))
-        inertia = frame_inertia(rot @ _col(data["axes"], ax), _col(data["inertia"], ax))
-        bodies.append(RigidBody(name, ref, mass, com, inertia, joint, passive))
+        tensor = frame_inertia(rot @ _col(data["axes"], ax), _col(data["inertia"], ax)) if inertia else None
+        bodies.append(RigidBody(name, ref, mass, com, tensor, joint, passive))
     for ji, j in enumerate(spec.joints):
         if isinstance(j, PairJoint):
             continue
