@@ -29,10 +29,8 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, lru_cache
 from importlib import resources
-
-from functools import lru_cache
 
 import numpy as np
 
