@@ -5,7 +5,8 @@ natural frequency in Hz, the workspace volume in m³) is normalised by the base 
 (``F = −v/v0`` maximised, ``F = v/v0`` minimised, pymoo minimises).  Constraints, each
 ≤ 0 when met: the design is usable and its reference pose reachable (l2, l3 > 0 among
 them), every cycle pose reachable (option), workspace ≥ V_min, lowest frequency ≥ f_min
-(option).  An unusable design gets F = 0 (never a NaN) and a positive violation, with its
+(option), and limits on any of the five quantities (`constraints.limits`: a mass budget).  An
+unusable design gets F = 0 (never a NaN) and a positive violation, with its
 reason kept.  Populations are split into fixed chunks (`evaluation.chunk` designs),
 evaluated one after the other or on a Dask cluster: the same chunks either way, so the
 results are identical.
@@ -71,7 +72,8 @@ def _reduce(values, ok, mode):
 def raw_values(spec: RunSpec, batch) -> dict:
     """Natural objective values and constraint quantities of a DesignBatch (all usable)."""
     n = len(batch)
-    cycle_kappa = any(o.mode != "pose" and o.name.startswith("kappa") for o in spec.objectives)
+    wanted = list(spec.objectives) + list(spec.constraints.limits)
+    cycle_kappa = any(o.mode != "pose" and o.name.startswith("kappa") for o in wanted)
     samples = spec.evaluation.samples
     out = {}
     pose = evaluate_stiffness(batch)
@@ -85,7 +87,7 @@ def raw_values(spec: RunSpec, batch) -> dict:
             out[f"kappa_r_{m}"] = _reduce(cyc.kappa_r, cyc.ok, m)
     elif spec.constraints.cycle_reachable:  # reachability needs the kinematics only
         out["cycle_ok_fraction"] = postures(batch, cycle=samples).ok.mean(axis=-1)
-    modes = {o.mode for o in spec.objectives if o.name == "frequency"}
+    modes = {o.mode for o in wanted if o.name == "frequency"}
     if spec.constraints.frequency_min_hz is not None:
         modes.add("pose")
     if "pose" in modes:
@@ -131,6 +133,18 @@ def front_columns(spec: RunSpec) -> list[str]:
     return parameter_columns(spec.design_space) + ["l2", "l3"] + labels + list(EXTRA_COLUMNS)
 
 
+def constraint_labels(spec: RunSpec) -> list[str]:
+    """The constraint columns G of the SMG's named spaces, in order."""
+    c = spec.constraints
+    out = ["usable"] + (["cycle"] if c.cycle_reachable else []) + ["workspace"] + (
+        ["frequency"] if c.frequency_min_hz is not None else [])
+    for lim in c.limits:
+        key = reference_key(lim)
+        out += ([f"{key}>={lim.min:g}"] if lim.min is not None else []) + (
+            [f"{key}<={lim.max:g}"] if lim.max is not None else [])
+    return out
+
+
 def reference_key(o) -> str:
     """The key of an objective's value in `raw_values` and in the base design's reference."""
     return o.name if o.name in ("mass", "workspace") else f"{o.name}_{o.mode}"
@@ -143,8 +157,7 @@ def evaluate_chunk(ctx: Context, x) -> Evaluation:
     n = len(x)
     batch, index, reason = ctx.space.decode(x)
     objs = spec.objectives
-    cons = ["usable"] + (["cycle"] if spec.constraints.cycle_reachable else []) + ["workspace"] + (
-        ["frequency"] if spec.constraints.frequency_min_hz is not None else [])
+    cons = constraint_labels(spec)
     F = np.zeros((n, len(objs)))
     G = np.zeros((n, len(cons)))
     G[:, 0] = 1.0
@@ -172,6 +185,13 @@ def evaluate_chunk(ctx: Context, x) -> Evaluation:
         if spec.constraints.frequency_min_hz is not None:
             fmin = spec.constraints.frequency_min_hz
             G[rows, col] = (fmin - raw["frequency_pose"][ok]) / fmin
+            col += 1
+        for lim in spec.constraints.limits:  # a library quantity bounded: (v − max)/|max|, (min − v)/|min|
+            v = raw[reference_key(lim)][ok]
+            for bound, sign in ((lim.min, -1.0), (lim.max, 1.0)):
+                if bound is not None:
+                    G[rows, col] = sign * (v - bound) / max(abs(bound), 1e-12)
+                    col += 1
         extra["workspace_m3"][rows] = raw["workspace"][ok]
         extra["kappa_t_pose"][rows] = raw["kappa_t_pose"][ok]
         extra["kappa_r_pose"][rows] = raw["kappa_r_pose"][ok]

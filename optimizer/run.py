@@ -29,7 +29,7 @@ from model import preset
 
 from . import checkpoint
 from .design_space import DesignSpace
-from .evaluation import Context, Evaluation, evaluate_chunk, reference_key
+from .evaluation import Context, Evaluation, constraint_labels, evaluate_chunk, reference_key
 from .named_space import NamedDesignSpace, base_design_of
 from .quantities import objective_column, quantity_label
 from .robot_evaluation import RobotContext, constraint_names, evaluate_robot_chunk
@@ -56,7 +56,7 @@ class DesignProblem(Problem):
             self.space = DesignSpace(spec.design_space, base)
             self.ctx = Context.build(spec, self.space)
             self.chunk_function = evaluate_chunk
-            n_con = 2 + int(spec.constraints.cycle_reachable) + int(spec.constraints.frequency_min_hz is not None)
+            n_con = len(constraint_labels(spec))
         super().__init__(n_var=self.space.n_var, n_obj=len(spec.objectives), n_ieq_constr=n_con,
                          xl=self.space.xl, xu=self.space.xu, vtype=float)
 

@@ -396,8 +396,12 @@ class RunSpec(_M):
                     raise ValueError(f"objectives.{i}: {o.name} ({o.mode}) needs a design space by variables "
                                      f"(design_space.variables); the SMG's named spaces have "
                                      f"{', '.join(THESIS_OBJECTIVES)} at the pose, cycle_min or cycle_mean")
-            if self.constraints.limits or self.constraints.required_workspace is not None:
-                raise ValueError("constraints: limits and a required workspace need a design space by variables")
+            if self.constraints.required_workspace is not None:
+                raise ValueError("constraints.required_workspace: needs a design space by variables")
+            for i, lim in enumerate(self.constraints.limits):
+                if lim.name not in THESIS_OBJECTIVES or lim.mode == "cycle_max":
+                    raise ValueError(f"constraints.limits.{i}: {lim.name} ({lim.mode}) needs a design space by "
+                                     f"variables; the SMG's named spaces limit {', '.join(THESIS_OBJECTIVES)}")
             if self.robot is not None:
                 raise ValueError("robot: the SMG's named design spaces take `base_design`; `robot` is the base "
                                  "of a design space by variables")
@@ -439,10 +443,15 @@ PRESETS: dict[str, dict] = {
         "algorithm": {"population": 100, "generations": 200, "seed": 1},
         "evaluation": {"samples": 32},
     },
+    # The mixed space with the constructions a designer would consider: members up to 40 mm (tubes'
+    # walls up to 4 mm) and a moving-mass budget of 20 kg (the reference design's is 11.8 kg).
     "constructions": {
         "name": "constructions",
-        "design_space": {"kind": "thesis+constructions"},
+        "design_space": {"kind": "thesis+constructions",
+                         "proximal": {"size": [0.008, 0.04], "depth": [0.008, 0.04], "wall": [0.001, 0.004]},
+                         "distal": {"size": [0.008, 0.04], "depth": [0.008, 0.04], "wall": [0.001, 0.004]}},
         "objectives": [{"name": "kappa_t"}, {"name": "kappa_r"}, {"name": "mass"}],
+        "constraints": {"limits": [{"name": "mass", "max": 20.0}]},
         "algorithm": {"population": 100, "generations": 200, "seed": 1},
     },
     # The Delta study: the cycle-worst κ_t and the lowest frequency up, the moving mass down, over the

@@ -171,7 +171,22 @@ def test_mixed_design_space_with_constructions():
     res = OptimizationRun(spec).run()
     rows = res.rows()
     assert rows and {"proximal_kind", "distal_layup", "mass"} <= set(rows[0])
-    assert all(r["mass"] > 0 for r in rows)
+    assert all(0 < r["mass"] <= 20.0 for r in rows)  # the preset's moving-mass budget
+    assert all((r["proximal_size"] or 0) <= 0.04 and (r["distal_size"] or 0) <= 0.04 for r in rows)
+
+
+def test_a_limit_on_the_thesis_space_is_a_constraint():
+    """A mass budget on the thesis space: designs over it are infeasible, by their own masses."""
+    spec = resolve_spec({"preset": "constructions", "algorithm": {"population": 16, "generations": 2, "seed": 4},
+                         "constraints": {"limits": [{"name": "mass", "max": 12.0}]}})
+    run = OptimizationRun(spec)
+    ev = run.problem.evaluate_population(run.algorithm.pop.get("X") if run.algorithm.pop is not None
+                                         else np.random.default_rng(0).uniform(run.problem.xl, run.problem.xu,
+                                                                               (16, run.problem.n_var)))
+    mass = ev.extra["mass_kg"]
+    usable = ev.G[:, 0] <= 0
+    assert usable.any()
+    np.testing.assert_allclose(ev.G[usable, -1], (mass[usable] - 12.0) / 12.0, rtol=1e-12)
 
 
 def test_cli_optimize_and_resume(tmp_path, capsys):

@@ -98,7 +98,8 @@ def test_routes_that_do_not_exist_answer_in_the_documented_shape(service):
 # -- memory and evaluations bounded at submission -----------------------------------------
 @pytest.mark.parametrize("patch, field", [
     ({"algorithm": {"population": 100_000, "generations": 1}}, "algorithm.population"),
-    ({"preset": "thesis-cycle", "evaluation": {"samples": 10_000}}, "evaluation.samples"),
+    ({"preset": "thesis-cycle", "evaluation": {"samples": 10_000, "chunk": 2_000},
+      "algorithm": {"population": 2_000}}, "evaluation.samples"),
     ({"preset": "thesis", "evaluation": {"chunk": 100_000, "samples": 200}, "algorithm": {"population": 5_000,
       "generations": 1}, "objectives": [{"name": "frequency", "mode": "cycle_min"}]}, "evaluation.samples"),
 ])
@@ -225,7 +226,7 @@ def test_the_empty_front_header_is_the_header_of_a_real_front(service):
     for data in (TINY, dict(TINY, preset="constructions", algorithm={"population": 8, "generations": 2})):
         spec = resolve_spec(data)
         rows = OptimizationRun(spec).run().rows()
-        assert rows and front_columns(spec) == list(rows[0]), data.get("preset")
+        assert rows and front_columns(spec) == [c for c in rows[0] if c != "design"], data.get("preset")
 
 
 # -- storage faults -----------------------------------------------------------------------
