@@ -13,6 +13,9 @@ RUN pip install --no-cache-dir ".[dask]" "psycopg[binary]>=3.1"
 
 USER smg
 WORKDIR /home/smg
+# The compiled kernels' cache (numba): the installed package is read-only to this user, so the
+# kernels compile once per container into this folder (mount a volume here to keep them).
+ENV NUMBA_CACHE_DIR=/home/smg/.cache/numba
 EXPOSE 8000
 ENTRYPOINT ["smg"]
 # The API with no local worker; workers run as their own containers (see compose.yml).
