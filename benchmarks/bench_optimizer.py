@@ -1,11 +1,13 @@
-"""Optimiser overhead and speed (issue 5's benchmark).
+"""Optimiser overhead and speed.
 
     python benchmarks/bench_optimizer.py [--generations G]
 
 One core.  The thesis's run (population 100, SBX 0.8, mutation 0.05) against pymoo's
 NSGA-II on ZDT1 with the same population, operators and generations, in this process
-(goal: ratio ≤ 1.5); and a cycle-mode run (κ_t, κ_r worst case over 32 cycle samples,
-population 100, 200 generations; goal ≤ 60 s).
+(goal: ratio ≤ 1.5); a cycle-mode run (κ_t, κ_r worst case over 32 cycle samples,
+population 100, 200 generations; goal ≤ 5 s); one population's evaluation for the SMG's thesis
+space and the design spaces by variables (the Delta, the Orthoglide-type robot) against ZDT1's
+generation; and the Delta study's whole run (goal ≤ 60 s).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import argparse  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 
+import numpy as np  # noqa: E402
 from pymoo.algorithms.moo.nsga2 import NSGA2  # noqa: E402
 from pymoo.operators.crossover.sbx import SBX  # noqa: E402
 from pymoo.operators.mutation.pm import PM  # noqa: E402
@@ -51,7 +54,28 @@ def main() -> int:
     OptimizationRun(spec).run()
     cyc = time.perf_counter() - t0
     print(f"cycle-mode run (32 samples, population 100, {args.cycle_generations} generations): {cyc:7.2f} s "
-          f"(goal ≤ 60 s)")
+          f"(goal ≤ 5 s)")
+    print()
+    print("one population's evaluation (100 designs; median of 5, after one warm-up), and per generation "
+          "against ZDT1's whole generation")
+    per_zdt = zdt / g
+    for preset in ("thesis", "thesis-cycle", "delta", "orthoglide"):
+        spec = resolve_spec({"preset": preset, "algorithm": {"population": 100, "generations": 1}})
+        problem = OptimizationRun(spec).problem
+        x = np.random.default_rng(1).uniform(problem.xl, problem.xu, (100, problem.n_var))
+        x = problem.space.repair(x)
+        problem.evaluate_population(x)
+        times = []
+        for _ in range(5):
+            t0 = time.perf_counter()
+            problem.evaluate_population(x)
+            times.append(time.perf_counter() - t0)
+        ev = float(np.median(times))
+        print(f"  {preset:13s} {1e3 * ev:8.1f} ms   {ev / per_zdt:6.1f} × ZDT1's generation ({1e3 * per_zdt:.1f} ms)")
+    t0 = time.perf_counter()
+    spec = resolve_spec({"preset": "delta"})
+    OptimizationRun(spec).run()
+    print(f"the Delta study (population 100, 200 generations): {time.perf_counter() - t0:7.2f} s (goal ≤ 60 s)")
     return 0
 
 

@@ -318,3 +318,31 @@ def test_the_deltas_closed_form_stresses_are_the_generic_mechanics():
     generic = np.nanmax(robot_member_stresses(r, x, xd, xdd).ratio, -1)
     fast, ok = delta_cycle_stresses(designs, 11)
     assert ok.all() and np.max(np.abs(fast / generic - 1)) < 1e-10
+
+
+def test_a_worker_runs_a_delta_study_submitted_to_the_api(tmp_path):
+    """POST /runs with a spec by variables, a worker claims and finishes it, and GET /runs/{id}/front
+    answers the front in natural units with each member's design (CSV without it)."""
+    from fastapi.testclient import TestClient
+
+    from app.api import create_app
+    from app.settings import Settings
+    from app.storage import open_store
+    from app.worker import work_once
+    from model.robots import design_from_data
+
+    url = f"sqlite:///{tmp_path / 'runs.db'}"
+    store = open_store(url)
+    client = TestClient(create_app(Settings(db_url=url), store), base_url="http://127.0.0.1")
+    r = client.post("/runs", json=SMALL_DELTA,
+                    headers={"Origin": "http://127.0.0.1"})
+    assert r.status_code == 201, r.text
+    run_id = r.json()["id"]
+    assert work_once(store, "test-worker", 30.0)
+    info = client.get(f"/runs/{run_id}").json()
+    assert info["status"] == "succeeded", info
+    front = client.get(f"/runs/{run_id}/front").json()["front"]
+    assert front and {"kappa_t_cycle_min", "frequency_pose", "moving_mass", "stress", "design"} <= set(front[0])
+    assert design_from_data(front[0]["design"]).geometry.upper_arm == pytest.approx(front[0]["geometry.upper_arm"])
+    csv_text = client.get(f"/runs/{run_id}/front?format=csv").text
+    assert csv_text.splitlines()[0].startswith("geometry.upper_arm,") and "design" not in csv_text.splitlines()[0]
