@@ -167,6 +167,9 @@ def create_app(settings: Settings | None = None, store: RunStore | None = None) 
     _install_error_handlers(app)
     for router in ROUTERS:
         app.include_router(router)
+    from .routes.inspect import router as inspect_router  # the design studio's endpoints
+
+    app.include_router(inspect_router)
 
     from .web import router as web_router
 

@@ -1,4 +1,5 @@
-"""The web page at `/`: runs with live progress and, per run, an interactive Pareto front.
+"""The web page at `/`: the design studio (start runs from a form over the presets, watch
+and compare them, inspect their designs).
 
 `router` serves four fixed files of the `app` package and nothing else (no path
 parameter: nothing a client sends becomes a path):
@@ -10,11 +11,15 @@ parameter: nothing a client sends becomes a path):
 
 Each answer carries a strict Content-Security-Policy (no inline script or style, no other
 origin), ``nosniff`` and ``no-referrer``.  The script builds the page from the JSON API
-with DOM nodes and ``textContent`` only, so stored run names, errors and front or history
-keys and values are shown as text, never interpreted as markup.  Hovering a point of the
-front shows its design; clicking downloads it as JSON.  Mutating requests (cancel, delete)
-send a JSON body with ``Content-Type: application/json`` and, when set in the page, the API
-token as ``Authorization: Bearer``.
+with DOM nodes and ``textContent`` only, so stored run names, errors, spec fields, design
+names and front or history keys and values are shown as text, never interpreted as markup.
+The one piece of markup taken from the server, a design's drawing (``POST /draw``), is
+parsed with DOMParser as ``image/svg+xml`` (a document that runs nothing, under this CSP),
+checked to be an ``<svg>``, stripped of every element but drawing ones and of event-handler,
+style and link attributes, and only then imported.  Mutating requests (a new run, cancel,
+delete, a drawing, a cycle) send a JSON body with ``Content-Type: application/json`` and,
+when set in the page, the API token as ``Authorization: Bearer``; downloads are ``blob:``
+links of the page's own making.
 """
 
 from __future__ import annotations

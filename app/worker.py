@@ -230,6 +230,20 @@ def _dask_client(address: str | None):
     return Client(address)
 
 
+def _warm_kernels() -> None:
+    """The compiled kernels loaded (or compiled, once per installation) before the first claim."""
+    from model.kernels import kernels_enabled
+
+    if not kernels_enabled():
+        return
+    try:
+        from model.kernels.warm import warm_up
+
+        log.info("kernels ready in %.1f s", warm_up())
+    except Exception as e:  # a kernel that cannot compile: the runs will say so; the worker still works
+        log.warning("kernels not warmed up: %s", e)
+
+
 def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_seconds: float = 0.5,
                 max_runs: int | None = None, exit_when_idle: bool = False, nice: int = 10,
                 max_attempts: int = MAX_ATTEMPTS, parent_pid: int | None = None, memory_mb: int | None = None,
@@ -270,6 +284,7 @@ def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_sec
     me = worker_id()
     if threading.current_thread() is threading.main_thread():  # not a test's thread
         set_process_title(f"smg worker {me}", "smg worker")
+    _warm_kernels()
     backoff = Backoff()
     store = None
     while store is None and not should_stop():

@@ -91,6 +91,15 @@ def test_get_run_stays_fast_while_two_workers_compute(tmp_path):
                 return json.loads(r.read())["total"] == 2
 
         wait_until(running, 60, what="two running runs")
+
+        def computing():  # both past their first generation (the workers compute, not start)
+            gens = []
+            for i in ids:
+                with urllib.request.urlopen(f"{base}/runs/{i}", timeout=5) as r:
+                    gens.append(json.loads(r.read())["generation"])
+            return min(gens) > 0
+
+        wait_until(computing, 120, what="both runs computing")
         latencies = []
         lock = threading.Lock()
 

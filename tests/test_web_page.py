@@ -50,11 +50,14 @@ def test_page_lists_runs_shows_and_downloads_designs(chrome, server_with_a_run, 
     assert "hypervolume" in driver.find_element(By.CSS_SELECTOR, "#history thead").text
     driver.save_screenshot(str(tmp_path.parent / "web-page.png"))
     point = driver.find_elements(By.CSS_SELECTOR, "circle.pt")[0]
-    point.click()
+    point.click()  # inspects the design; its design file is one of the inspection's downloads
+    box = driver.find_element(By.ID, "inspect")
+    wait.until(lambda d: box.get_attribute("data-run") == run_id and box.get_attribute("data-member") is not None)
+    member = int(box.get_attribute("data-member"))
+    driver.find_element(By.ID, "dl-design").click()
     files = wait_until(lambda: [f for f in downloads.glob("design-*.json")], 30, what="the download")
-    assert files[0].name == f"design-{run_id[:8]}-{json.loads(files[0].read_text())['member']}.json"
-    member = json.loads(files[0].read_text())
-    assert member["run"] == run_id and member["design"]["l0"] == store.front(run_id)[member["member"]]["l0"]
+    assert files[0].name == f"design-{run_id[:8]}-{member}.json"
+    assert json.loads(files[0].read_text()) == store.front(run_id)[member]["design"]
     # live progress: a state change in the store shows up without reloading
     store.request_cancel(queued_id)
     wait.until(lambda d: "cancelled" in d.find_element(By.CSS_SELECTOR, f'tr.run[data-id="{queued_id}"]').text)

@@ -74,11 +74,16 @@ window.__report = () => {
   return {added: [...added].sort(), risky: bad};
 };
 """
-# what the page itself creates (the download link is an <a href="blob:...">)
-ALLOWED = {"tr", "td", "th", "span", "progress", "button", "dt", "dd", "a", "line", "text", "circle", "title"}
+# what the page itself creates (the download link is an <a href="blob:...">; the new-run form's
+# objective rows, the runs' "compare" ticks, the plots' groups and lines, the fronts' legend)
+ALLOWED = {"tr", "td", "th", "span", "progress", "button", "dt", "dd", "a", "line", "text", "circle", "title",
+           "option", "select", "input", "div", "li", "g", "polyline", "path"}
 # what the markup of index.html holds
-STATIC = {"html", "head", "meta", "title", "link", "script", "body", "header", "h1", "h2", "form", "label", "input",
-          "button", "div", "table", "thead", "tbody", "tr", "th", "section", "dl", "svg", "noscript", "a"}
+STATIC = {"html", "head", "meta", "title", "link", "script", "body", "header", "h1", "h2", "h3", "form", "label",
+          "input", "button", "div", "table", "thead", "tbody", "tr", "th", "section", "dl", "svg", "noscript", "a",
+          "span", "select", "textarea", "fieldset", "legend", "ul"}
+# the page's own plots (a design's drawing, when one is inspected, is imported into #drawing)
+PLOTS = {"plot", "convergence", "parallel", "cycle-plot"}
 
 
 def _plant(store, *, name, spec, records=(), front=None, status=None, error=None, run_id=None):
@@ -196,8 +201,11 @@ def _select_and_explore(driver, wait, run_id):
         ActionChains(driver).move_to_element(point).perform()
         wait.until(lambda d, i=index: d.find_element(By.ID, "detail").text.startswith(f"design {i} "))
         details.append(driver.find_element(By.ID, "detail").text)
-        point.click()
-        wait.until(lambda d, i=index: d.find_element(By.ID, "detail").get_attribute("data-downloaded") == i)
+        point.click()  # inspects the design; its front row is one of the inspection's downloads
+        wait.until(lambda d, i=index: d.find_element(By.ID, "inspect").get_attribute("data-member") == i
+                   and d.find_element(By.ID, "inspect").get_attribute("data-run") == run_id)
+        driver.find_element(By.ID, "dl-row").click()
+        wait.until(lambda d: d.find_element(By.ID, "inspect").get_attribute("data-downloaded") == "row")
     return details
 
 
@@ -206,10 +214,11 @@ def _assert_nothing_ran(driver):
 
     assert driver.execute_script("return window.__pwned") is None
     assert driver.find_elements(By.ID, "injected") == []
-    assert driver.find_elements(By.CSS_SELECTOR, "img, iframe, object, embed, textarea, b, svg svg, style") == []
+    assert driver.find_elements(By.CSS_SELECTOR, "img, iframe, object, embed, textarea:not(#spec-json), b, svg svg, "
+                                                 "style") == []
     scripts = driver.execute_script("return [...document.scripts].map(s => s.getAttribute('src'))")
     assert scripts == ["/static/app.js"]
-    assert driver.find_elements(By.CSS_SELECTOR, "svg") == [driver.find_element(By.ID, "plot")]
+    assert {e.get_attribute("id") for e in driver.find_elements(By.CSS_SELECTOR, "svg")} == PLOTS
     report = driver.execute_script("return window.__report()")
     assert set(report["added"]) <= ALLOWED, set(report["added"]) - ALLOWED
     assert report["risky"] == []
@@ -263,12 +272,12 @@ def test_stored_payloads_are_shown_as_text_and_never_run(chrome, hostile, tmp_pa
         _assert_nothing_ran(driver)
 
     # the downloads: the hostile strings come back intact as JSON data, under a harmless file name
-    files = wait_until(lambda: sorted(downloads.glob("design-*.json")) if len(
-        list(downloads.glob("design-*.json"))) >= 11 else None, 30, what="the downloads")
+    files = wait_until(lambda: sorted(downloads.glob("row-*.json")) if len(
+        list(downloads.glob("row-*.json"))) >= 11 else None, 30, what="the downloads")
     got = [json.loads(f.read_text()) for f in files]
     assert {g["run"] for g in got} == {runs["failed"], runs["id_img"], runs["id_b"], runs["id_js"]}
     for g in got:
-        assert g["design"] == store.front(g["run"])[g["member"]]
+        assert g["row"] == store.front(g["run"])[g["member"]]
     assert all(set(f.name) <= set("abcdefghijklmnopqrstuvwxyz0123456789_-.") for f in files), [f.name for f in files]
 
     # live updates re-render without running anything: rename a run to yet another payload

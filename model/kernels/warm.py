@@ -1,0 +1,27 @@
+"""Compile (or load from numba's cache) every kernel before the first real evaluation: a worker
+calls this once at start, so that no run's first generation pays the compilation."""
+
+from __future__ import annotations
+
+import time
+
+__all__ = ["warm_up"]
+
+
+def warm_up() -> float:
+    """Evaluate one tiny case on every compiled path (the SMG's and the Delta's fast paths, the
+    generic path's stiffness and frequencies); returns the seconds it took (a few tenths from the
+    cache, tens of seconds when compiling)."""
+    from ..delta import delta_preset, delta_stiffness
+    from ..robot import robot_frequencies, robot_stiffness
+    from ..robots import any_preset, as_description, stiffness
+
+    t0 = time.perf_counter()
+    stiffness(any_preset("reference"))
+    stiffness(any_preset("reference"), cycle=3)
+    delta_stiffness(delta_preset())
+    for name in ("delta-reference", "orthoglide-reference"):
+        desc = as_description(any_preset(name))
+        robot_stiffness(desc)
+        robot_frequencies(desc)
+    return time.perf_counter() - t0
