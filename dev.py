@@ -40,11 +40,14 @@ def run(args: list[str]) -> int:
 
 def test(args: list[str]) -> int:
     bindir = _venv(".venv-test", "[test]")
-    rc = subprocess.call([str(bindir / "ruff"), "check", "model", "optimizer", "app", "tests", "benchmarks", "dev.py"])
+    rc = subprocess.call([str(bindir / "ruff"), "check", "model", "optimizer", "app", "tests", "benchmarks", "studies",
+                          "dev.py"])
     if rc != 0:
         print("ruff check failed", flush=True)
         return rc
     env = dict(os.environ)
+    # the compiled kernels, compiled once (numba's cache) before the tests that time or wait on them
+    subprocess.call([str(bindir / "python"), "-m", "model.kernels.warm"], cwd=ROOT, env=env)
     # OpenSees (a test dependency) prints "Process 0 Terminating" when the process exits,
     # after pytest's summary; drop it so that the summary stays the run's closing line.
     proc = subprocess.Popen(

@@ -421,7 +421,7 @@ def _new_run(args):
         spec = resolve_spec(data)
     except ValidationError as e:
         raise CliError(describe_validation_error(e)) from None
-    except (KeyError, TypeError, AttributeError) as e:
+    except (KeyError, TypeError, AttributeError, OverflowError) as e:
         raise CliError(str(e).strip("'\"")) from None
     except RecursionError:
         raise CliError(f"{args.spec or 'SPEC'}: nested too deeply") from None
@@ -429,7 +429,10 @@ def _new_run(args):
         raise CliError(f"algorithm: population × generations = "
                        f"{spec.algorithm.population * spec.algorithm.generations} exceeds "
                        f"--max-evaluations {args.max_evaluations}")
-    return OptimizationRun(spec)
+    try:
+        return OptimizationRun(spec)
+    except ValueError as e:  # the base design of a space by variables cannot be evaluated or normalise
+        raise CliError(str(e).splitlines()[0]) from None
 
 
 def cmd_optimize(args) -> int:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["json_safe", "atomic_write", "temporary_name"]
+__all__ = ["json_safe", "atomic_write", "temporary_name", "csv_cell"]
 
 
 def json_safe(x):
@@ -40,3 +40,11 @@ def atomic_write(path: Path, data: bytes | str) -> None:
     else:
         tmp.write_bytes(data)
     tmp.replace(path)
+
+
+def csv_cell(v):
+    """A value for a CSV cell: a string that a spreadsheet would read as a formula (starting with
+    = + − @, a tab or a carriage return) is prefixed with an apostrophe; anything else as it is."""
+    if isinstance(v, str) and v[:1] in ("=", "+", "-", "@", "\t", "\r"):
+        return "'" + v
+    return v

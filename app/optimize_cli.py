@@ -21,7 +21,7 @@ from pathlib import Path
 from optimizer import OptimizationRun, RunResult
 from optimizer.quantities import objective_column
 
-from .files import atomic_write, json_safe
+from .files import atomic_write, csv_cell, json_safe
 from .plots import objectives_png, pareto_png
 
 __all__ = ["run_optimization", "write_results", "CHECKPOINT_FILE"]
@@ -49,9 +49,9 @@ def write_results(res: RunResult, out: Path, reference: dict) -> None:
 
     buf = io.StringIO()
     w = csv.writer(buf)
-    w.writerow(header)
+    w.writerow([csv_cell(h) for h in header])
     for line in lines:
-        w.writerow([f"{v:.10g}" if isinstance(v, float) else v for v in line])
+        w.writerow([f"{v:.10g}" if isinstance(v, float) else csv_cell(v) for v in line])
     atomic_write(out / "front.csv", buf.getvalue())
     hist_cols = ["generation", "evaluations", "hypervolume", "non_dominated", "feasible", "elapsed_s"]
     best_cols = [f"best_{objective_column(res.spec, o)}" for o in res.spec.objectives]

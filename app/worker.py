@@ -239,7 +239,7 @@ def _warm_kernels() -> None:
     try:
         from model.kernels.warm import warm_up
 
-        log.info("kernels ready in %.1f s", warm_up())
+        log.debug("kernels ready in %.1f s", warm_up())
     except Exception as e:  # a kernel that cannot compile: the runs will say so; the worker still works
         log.warning("kernels not warmed up: %s", e)
 
@@ -284,7 +284,6 @@ def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_sec
     me = worker_id()
     if threading.current_thread() is threading.main_thread():  # not a test's thread
         set_process_title(f"smg worker {me}", "smg worker")
-    _warm_kernels()
     backoff = Backoff()
     store = None
     while store is None and not should_stop():
@@ -293,6 +292,8 @@ def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_sec
         except StorageUnavailable as e:
             log.warning("worker %s: %s; retrying in %.1f s", me, e, backoff.delay)
             backoff.wait(stopping)
+    if store is not None and not should_stop():
+        _warm_kernels()
     client = _dask_client(dask_scheduler)
     done = 0
     backoff.reset()

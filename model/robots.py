@@ -28,7 +28,7 @@ def design_from_data(data: dict) -> AnyDesign:
     """Validate interchange data as the design of its family (pydantic.ValidationError with
     field paths otherwise; ValueError for an unknown family)."""
     robot = data.get("robot") if isinstance(data, dict) else None
-    if robot not in FAMILIES:
+    if robot is not None and not isinstance(robot, str) or robot not in FAMILIES:
         raise ValueError(f"robot: unknown robot family {robot!r}; known: "
                          f"{sorted(k for k in FAMILIES if k)} (or none, for an SMG)")
     if robot == "smg":

@@ -28,7 +28,9 @@ parsing never executes anything (no pickle).  The checks cover meaning, not only
 * every individual's X lies within the design space's bounds (to 1e-12 of the bound's
   magnitude, at least 1e-12) and its integer and choice variables are whole numbers;
 * the designs are re-evaluated with the rebuilt problem: the stored F and G must equal the
-  evaluated ones to 1e-12 relative (absolute below magnitude 1: F and G are normalised).
+  evaluated ones to 1e-9 relative (absolute below magnitude 1: F and G are normalised; the
+  compiled kernels and the NumPy reference agree to ~1e-11, so a checkpoint outlives a change of
+  either or an upgrade).
   Bit-for-bit equality holds on the machine that wrote the checkpoint, but the last bits of
   an evaluation may differ on another CPU, numpy build or Dask worker, so a tolerance keeps
   such honest checkpoints resumable; the stored values are kept, so the resumed run still
@@ -64,7 +66,11 @@ _DTYPES = {"float64": np.dtype("<f8"), "int64": np.dtype("<i8")}
 _EVALUATED = {"F", "G", "H", "dF", "dG", "dH", "ddF", "ddG", "ddH"}
 _RECORD_INTS = ("generation", "evaluations", "non_dominated", "feasible")
 _RECORD_FLOATS = ("hypervolume", "elapsed_s")
-_TOLERANCE = 1e-12  # relative to max(1, |value|): the bounds of X, the re-evaluated F and G
+_TOLERANCE = 1e-12  # relative to max(1, |value|): the bounds of X
+#: the re-evaluated F and G against the stored ones: a checkpoint written with the compiled kernels
+#: and read with the NumPy reference (or by another version) differs at ~1e-11 (their rounding);
+#: a tampered or corrupted value differs by far more
+_EVALUATION_TOLERANCE = 1e-9
 _MAX_ELAPSED = 10 * 365.25 * 86400.0  # ten years, in seconds
 
 
@@ -428,7 +434,7 @@ def _check_designs(pop: dict, problem) -> None:
     for key, what in (("F", "objective"), ("G", "constraint")):
         stored, evaluated = pop[key], np.asarray(getattr(ev, key), dtype=float).reshape(pop[key].shape)
         scale = np.maximum(1.0, np.maximum(np.abs(stored), np.abs(evaluated)))
-        wrong = ~(np.abs(stored - evaluated) <= _TOLERANCE * scale)
+        wrong = ~(np.abs(stored - evaluated) <= _EVALUATION_TOLERANCE * scale)
         if wrong.any():
             i, j = np.argwhere(wrong)[0]
             _fail(f"the stored {what} values do not match the designs ({key}[{i}, {j}] stored "

@@ -61,10 +61,14 @@ def quantity_label(o) -> str:
 
 
 def _reduce(values, ok, how):
+    """The minimum / maximum / mean over the cycle's instants; NaN (the design then infeasible)
+    unless every instant was evaluated: a quantity over part of the cycle would flatter a design
+    that misses the rest."""
     vals = np.where(ok, values, np.nan)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        return {"cycle_min": np.nanmin, "cycle_max": np.nanmax, "cycle_mean": np.nanmean}[how](vals, axis=-1)
+        out = {"cycle_min": np.nanmin, "cycle_max": np.nanmax, "cycle_mean": np.nanmean}[how](vals, axis=-1)
+    return np.where(np.all(ok & np.isfinite(vals), axis=-1), out, np.nan)
 
 
 def required_points(req: RequiredWorkspaceSpec) -> np.ndarray:
@@ -312,3 +316,21 @@ def objective_column(spec, o) -> str:
     from .evaluation import objective_label
 
     return objective_label(o)
+
+
+def check_stress_allowables(spec, base) -> None:
+    """Every member section of the base design has an allowable stress when `stress` is asked for
+    (ValueError naming the material)."""
+    if not any(o.name == "stress" for o in list(spec.objectives) + list(spec.constraints.limits)):
+        return
+    from model.members.stress import stress_factors
+
+    if isinstance(base, DeltaDesign):
+        sections = [("upper_arm.section", base.upper_arm.section), ("forearm.section", base.forearm.section)]
+        materials = base.materials
+    else:
+        desc = as_description(base)
+        sections = [(f"sections.{k}", v) for k, v in desc.sections.items()]
+        materials = desc.materials
+    for where, sec in sections:
+        stress_factors(sec, materials, where)

@@ -25,6 +25,13 @@ generation about 0.3 ms (the thesis space: decoding, the reference pose, the wor
 reachability alone; NSGA-II's own work about 3·10⁻⁸ s × population² per generation.  The
 bytes the checkpoints write over a run grow with the square of the generations (each holds
 the history so far).
+
+A design space by variables (any robot) is costed from its base robot: per design a decoding
+(5 ms per 20 kB of design data), and per instant evaluated 6 µs on a family's fast path or
+30 µs + 6 µs × (members + bodies) on the generic path (measured 3 µs and 31 µs for the Delta),
+weighted per quantity (frequencies 3, stresses 6 (0.3 for the Delta's closed form), torques and
+powers 3, the condition number 9: three inverse dynamics), with 2 kB + 0.5 kB × (members +
+bodies) per instant; a required workspace 1.2 µs × limbs per point (1 µs for the Delta) and 600 B per point.
 """
 
 from __future__ import annotations
@@ -67,8 +74,50 @@ class ResourceEstimate:
         return f"about {self.memory_bytes / MB:,.0f} MB of worker memory ({parts})"
 
 
+def _variables_costs(spec: RunSpec) -> tuple[float, float, str]:
+    """Per design of a space by variables: (seconds, bytes, the field that dominates), from the
+    base robot's size (members m, bodies b), the family (its fast path or the generic one), each
+    wanted quantity's instants and a required workspace's points (see the module doc)."""
+    import json
+
+    from model.delta.design import DeltaDesign
+    from model.robots import as_description
+    from model.smg.design import SMGDesign
+
+    from .named_space import base_design_of
+    from .quantities import required_points
+
+    base = base_design_of(spec)
+    size = len(json.dumps(base.to_interchange()))
+    desc = as_description(base)
+    m = sum(1 if not hasattr(j, "members") else len(j.members)
+            for j in desc.joints if j.kind in ("member", "Pi", "SPi"))
+    b = len(desc.bodies)
+    family = isinstance(base, (DeltaDesign, SMGDesign))
+    unit = 6e-6 if family else 3e-5 + 6e-6 * (m + b)  # s per design-instant of the 6×6 (measured ~3 and 31 µs)
+    unit_bytes = 2_000 + 500 * (m + b)
+    n = spec.evaluation.samples
+    wanted = list(spec.objectives) + list(spec.constraints.limits)
+    instants = 1.0 + (n if spec.constraints.cycle_reachable or any(o.mode != "pose" for o in wanted) else 0)
+    weights = {"frequency": 3.0, "stress": 0.3 if isinstance(base, DeltaDesign) else 6.0, "peak_torque": 3.0,
+               "peak_power": 3.0, "condition_number": 9.0}
+    work = instants
+    for o in wanted:
+        w = weights.get(o.name, 1.0)
+        work += w * (n if o.mode != "pose" or o.name in ("stress", "peak_torque", "peak_power") else 1)
+        if o.name == "workspace":
+            work += 8_000 * 0.3  # a grid of inverse kinematics (20³ points, each ~0.3 of a 6×6)
+    points = len(required_points(spec.constraints.required_workspace)) if spec.constraints.required_workspace else 0
+    seconds = 5e-3 * max(1.0, size / 20_000) + unit * work + points * (1e-6 if family else 1.2e-5 * max(1, m // 3))
+    nbytes = unit_bytes * work + 600 * points + 4 * size
+    return seconds, nbytes, ("constraints.required_workspace.points" if points * 600 > unit_bytes * work
+                             else "evaluation.samples")
+
+
 def estimate_resources(spec: RunSpec) -> ResourceEstimate:
     """Evaluations and peak memory of running `spec` (see the module doc for the model)."""
+    if spec.by_variables:
+        return _estimate_by_variables(spec)
     a, ev = spec.algorithm, spec.evaluation
     pop = a.population
     per_sample = seconds_per_sample = 0.0
@@ -113,4 +162,28 @@ def estimate_resources(spec: RunSpec) -> ResourceEstimate:
     return ResourceEstimate(evaluations=pop * gens, memory_bytes=int(nsga + evaluation + history),
                             parts=parts, field=field, generation_seconds=generation,
                             seconds=generation * (gens + 1), time_field=time_field,
+                            checkpoint_bytes_written=float(written))
+
+
+def _estimate_by_variables(spec: RunSpec) -> ResourceEstimate:
+    a, ev = spec.algorithm, spec.evaluation
+    pop, gens = a.population, a.generations
+    per_design, per_bytes, field = _variables_costs(spec)
+    chunk = min(ev.chunk, pop)
+    nsga = _PYMOO_FIXED + _PYMOO_PER_POP2 * pop * pop
+    evaluation = chunk * (_PER_DESIGN + per_bytes)
+    checkpoint = gens * _CHECKPOINT_PER_GENERATION + pop * _CHECKPOINT_PER_INDIVIDUAL
+    history = gens * _HISTORY_PER_GENERATION + 4 * checkpoint
+    parts = {"NSGA-II (population)": nsga, "evaluation chunk": evaluation, "history and checkpoint": history}
+    biggest = max(parts, key=parts.get)
+    mem_field = {"NSGA-II (population)": "algorithm.population", "history and checkpoint": "algorithm.generations",
+                 "evaluation chunk": field}[biggest]
+    generation = pop * per_design + _NSGA_SECONDS_PER_POP2 * pop * pop + _GENERATION_FIXED_SECONDS
+    every = max(spec.checkpoint_every, 1)
+    written = sum(_CHECKPOINT_PER_GENERATION * g + pop * _CHECKPOINT_PER_INDIVIDUAL
+                  for g in range(every, gens + every, every)) if gens // every < 200_000 else \
+        _CHECKPOINT_PER_GENERATION * gens * gens / (2 * every)
+    return ResourceEstimate(evaluations=pop * gens, memory_bytes=int(nsga + evaluation + history), parts=parts,
+                            field=mem_field, generation_seconds=generation, seconds=generation * (gens + 1),
+                            time_field=field if field != "evaluation.samples" else "algorithm.population",
                             checkpoint_bytes_written=float(written))

@@ -112,13 +112,18 @@ def evaluate_robot_chunk(ctx: RobotContext, x) -> Evaluation:
         ok = raw["pose_ok"]
         rows = index[ok]
         reason[index[~ok]] = "reference pose not evaluable (out of reach or a mechanism)"
+        lost = np.zeros(len(rows), dtype=bool)  # an objective that could not be evaluated: unusable
         for j, (o, lab) in enumerate(zip(spec.objectives, labels)):
             v = raw[lab][ok]
             values[lab][rows] = v
-            F[rows, j] = -OBJECTIVES[o.name][1] * np.nan_to_num(v, nan=0.0) / abs(ctx.reference[lab])
+            bad = ~np.isfinite(v)
+            reason[rows[bad & ~lost]] = f"{lab} could not be evaluated (out of reach or a mechanism in the cycle)"
+            lost |= bad
+            worst = 0.0 if OBJECTIVES[o.name][1] > 0 else 2.0  # (the hypervolume's reference point)
+            F[rows, j] = np.where(bad, worst, -OBJECTIVES[o.name][1] * np.where(bad, 0.0, v) / abs(ctx.reference[lab]))
         for k in extra:
             extra[k][rows] = raw[k][ok]
-        G[rows, 0] = 0.0
+        G[rows, 0] = lost.astype(float)
         col = 1
         if c.cycle_reachable:
             G[rows, col] = 1.0 - raw["cycle_ok_fraction"][ok]

@@ -35,7 +35,8 @@ from .quantities import objective_column, quantity_label
 from .robot_evaluation import RobotContext, constraint_names, evaluate_robot_chunk
 from .spec import OBJECTIVES, RunSpec
 
-__all__ = ["DesignProblem", "SMGProblem", "OptimizationRun", "RunResult", "hypervolume_reference"]
+__all__ = ["DesignProblem", "SMGProblem", "OptimizationRun", "RunResult", "hypervolume_reference",
+           "check_runnable"]
 
 
 class DesignProblem(Problem):
@@ -89,6 +90,18 @@ class DesignProblem(Problem):
 
 #: the SMG's problem by its first name
 SMGProblem = DesignProblem
+
+
+def check_runnable(spec: RunSpec) -> None:
+    """What only evaluating the base design tells, checked before a run is queued (ValueError
+    naming the field): a space by variables whose base design cannot be evaluated, an objective
+    whose base value cannot normalise, a stress without a material's allowable."""
+    if spec.by_variables:
+        from .quantities import check_stress_allowables
+
+        space = NamedDesignSpace(spec.design_space, base_design_of(spec))
+        check_stress_allowables(spec, space.base)
+        RobotContext.build(spec, space)
 
 
 class _Rounding(Repair):

@@ -44,6 +44,7 @@ OBJECTIVES = {
 #: the thesis space's objectives (the others need a design space by variables)
 THESIS_OBJECTIVES = ("kappa_t", "kappa_r", "mass", "frequency", "workspace")
 _THESIS_MODES = ("pose", "cycle_min", "cycle_mean")
+_DEFAULT_WRENCH = (0.0, 0.0, 0.0, 0.0, 0.0, 100.0)  # (= optimizer.quantities.DEFAULT_WRENCH)
 #: the modes each quantity has: at the reference pose, or reduced over the test cycle
 QUANTITY_MODES = {
     **{k: ("pose", "cycle_min", "cycle_mean") for k in ("kappa_t", "kappa_r", "lambda_min_k22", "lambda_min_k11",
@@ -116,6 +117,10 @@ class LimitSpec(ObjectiveSpec):
 JSONValue = float | int | str | bool | None | list | dict
 
 
+#: the most choices a design space by variables may list in all (each is validated as a design)
+MAX_CHOICES = 512
+
+
 class VariableSpec(_M):
     """One design variable: the field it sets (`path`, dotted into the base design's data, list
     indices as numbers: ``geometry.upper_arm``, ``forearm.section.diameter``,
@@ -144,8 +149,11 @@ class VariableSpec(_M):
                 raise ValueError(f"bounds: lower bound {lo} must be below the upper bound {hi}")
             if not _spans(lo, hi):
                 raise ValueError(f"bounds: [{lo}, {hi}] must span more than rounding")
-        if self.integer is not None and not self.integer[0] <= self.integer[1]:
-            raise ValueError(f"integer: lower bound {self.integer[0]} above the upper bound {self.integer[1]}")
+        if self.integer is not None:
+            if not self.integer[0] <= self.integer[1]:
+                raise ValueError(f"integer: lower bound {self.integer[0]} above the upper bound {self.integer[1]}")
+            if max(abs(self.integer[0]), abs(self.integer[1])) > 10**9:
+                raise ValueError("integer: bounds within ±10⁹")
         return self
 
     @property
@@ -173,6 +181,22 @@ class NamedDesignSpaceSpec(_M):
         targets = [t for v in self.variables for t in v.targets]
         if len(set(targets)) != len(targets):
             raise ValueError("variables: a field is set by two variables")
+        for a in targets + list(self.fixed):
+            for b in targets + list(self.fixed):
+                if b.startswith(a + "."):
+                    raise ValueError(f"variables: {b!r} lies inside {a!r}, which another variable or `fixed` sets "
+                                     "whole (the two would overwrite each other)")
+        fixed_targets = set(self.fixed) & set(targets)
+        if fixed_targets:
+            raise ValueError(f"fixed: {sorted(fixed_targets)[0]!r} is also a variable")
+        total = sum(len(v.choices) for v in self.variables if v.choices is not None)
+        if total > MAX_CHOICES:
+            raise ValueError(f"variables: {total} choices in all, over {MAX_CHOICES} (each is validated as a design)")
+        reserved = set(OBJECTIVES) | {"design", "cycle_ok_fraction", "required_missed"}
+        for v in self.variables:
+            if v.label in reserved or any(v.label.startswith(f"{q}_") for q in OBJECTIVES):
+                raise ValueError(f"variables: the name {v.label!r} is a column of the front's quantities; "
+                                 "give the variable another `name`")
         return self
 
 
@@ -385,7 +409,8 @@ class RunSpec(_M):
 
     @model_validator(mode="after")
     def _unique_objectives(self):
-        keys = [(o.name, o.mode, tuple(o.wrench or ())) for o in self.objectives]
+        keys = [(o.name if o.name != "mass" else "moving_mass", o.mode, tuple(o.wrench or _DEFAULT_WRENCH))
+                for o in self.objectives]
         if len(set(keys)) != len(keys):
             raise ValueError("objectives: the same objective is listed twice")
         if self.hypervolume_reference is not None and len(self.hypervolume_reference) != len(self.objectives):

@@ -310,7 +310,7 @@ def _sweeps() -> list[Sweep]:
               lambda v: _distal_offset(ref, v), "the bracket width is unknown"),
         Sweep("proximal-stiffness", "proximal frames' E and G scaled", "× E, G", (0.1, 0.3, 1.0, 3.0, 10.0),
               ("0.1", "0.3", "1 (ref)", "3", "10"), 2, lambda v: _scaled_material(ref, "proximal", v),
-              "the thesis's proximal composite boxes (FE) are 0.2–0.5 × our frames (docs/reference/thesis-comparison.md)"),
+              "the thesis's proximal composite boxes (FE) are 0.2–0.5 × our frames (reference/thesis-comparison)"),
         Sweep("distal-stiffness", "distal bars' E and G scaled", "× E, G", (0.1, 0.3, 1.0, 3.0, 10.0),
               ("0.1", "0.3", "1 (ref)", "3", "10"), 2, lambda v: _scaled_material(ref, "distal", v),
               "the proximal/distal stiffness ratio over two decades"),

@@ -346,3 +346,71 @@ def test_a_worker_runs_a_delta_study_submitted_to_the_api(tmp_path):
     assert design_from_data(front[0]["design"]).geometry.upper_arm == pytest.approx(front[0]["geometry.upper_arm"])
     csv_text = client.get(f"/runs/{run_id}/front?format=csv").text
     assert csv_text.splitlines()[0].startswith("geometry.upper_arm,") and "design" not in csv_text.splitlines()[0]
+
+
+@pytest.mark.parametrize("over, words", [
+    ({"design_space": {"variables": [{"path": "forearm.section.diameter", "bounds": [0.012, 0.03]},
+                                     {"path": "forearm.section", "choices": [{"kind": "round", "diameter": 0.02,
+                                                                              "material": "al6061"}]}]}},
+     "lies inside 'forearm.section'"),
+    ({"design_space": {"variables": [{"path": "forearm.section.layup", "choices": [[0, 0, 0, 0]] * 200},
+                                     {"path": "upper_arm.section.wall", "choices": [0.002] * 200},
+                                     {"path": "upper_arm.section.depth_p", "choices": [0.05] * 200}]}},
+     "600 choices in all, over 512"),
+    ({"design_space": {"variables": [{"path": "geometry.upper_arm", "integer": [-10**400, 10**400]}]}},
+     "design_space.variables.0"),
+    ({"design_space": {"variables": [{"path": "geometry.upper_arm", "bounds": [0.3, 0.4], "name": "kappa_t_pose"}]}},
+     "is a column of the front's quantities"),
+    ({"objectives": [{"name": "deflection"}, {"name": "deflection", "wrench": [0, 0, 0, 0, 0, 100]}]},
+     "the same objective is listed twice"),
+    ({"robot": {"robot": []}}, "robot"),
+])
+def test_specs_by_variables_that_cannot_run_are_refused_naming_the_field(over, words):
+    with pytest.raises((ValidationError, ValueError)) as e:
+        resolve_spec(dict(SMALL_DELTA, **over))
+    text = describe_validation_error(e.value) if isinstance(e.value, ValidationError) else str(e.value)
+    assert words in text
+
+
+def test_what_only_the_base_design_tells_is_refused_at_submission(tmp_path):
+    """A stress without an allowable, and a base design whose reference pose is out of reach: 422 at
+    POST /runs naming the field (before a worker would fail), and status 2 from `smg optimize`."""
+    from fastapi.testclient import TestClient
+
+    from app.api import create_app
+    from app.cli import main
+    from app.settings import Settings
+
+    no_allowable = {"robot": "orthoglide-reference", "objectives": [{"name": "stress"}],
+                    "design_space": {"variables": [{"path": "parameters.L", "bounds": [0.25, 0.4]}]},
+                    "algorithm": {"population": 8, "generations": 2}}
+    out_of_reach = dict(no_allowable, objectives=[{"name": "kappa_t"}],
+                        design_space={"variables": [{"path": "parameters.L", "bounds": [0.25, 0.4]}],
+                                      "fixed": {"reference_pose": [5.0, 0.0, 0.0]}})
+    client = TestClient(create_app(Settings(db_url=f"sqlite:///{tmp_path / 'r.db'}")), base_url="http://127.0.0.1")
+    for body, words in ((no_allowable, "materials.al6061"), (out_of_reach, "robot")):
+        r = client.post("/runs", json=body, headers={"Origin": "http://127.0.0.1"})
+        assert r.status_code == 422 and words in json.dumps(r.json()), r.text
+        path = tmp_path / "spec.json"
+        path.write_text(json.dumps(body))
+        assert main(["optimize", str(path), "--out", str(tmp_path / "o"), "--quiet"]) == 2
+
+
+def test_a_design_missing_part_of_the_cycle_is_infeasible_even_without_the_cycle_constraint():
+    """cycle_reachable false: a design that reaches only part of the cycle gets no cycle quantity
+    (it would flatter it), so it is unusable, with the reason."""
+    spec = resolve_spec({"robot": "orthoglide-reference", "constraints": {"cycle_reachable": False},
+                         "objectives": [{"name": "kappa_t", "mode": "cycle_min"}, {"name": "moving_mass"}],
+                         "design_space": {"variables": [{"path": "parameters.L", "bounds": [0.02, 0.4]}]},
+                         "evaluation": {"samples": 8}, "algorithm": {"population": 8, "generations": 2}})
+    ev = OptimizationRun(spec).problem.evaluate_population(np.array([[0.05], [0.31]]))
+    assert ev.G[0, 0] > 0 and "kappa_t_cycle_min could not be evaluated" in ev.reason[0]
+    assert ev.G[1, 0] == 0 and np.isfinite(ev.values["kappa_t_cycle_min"][1])
+    assert ev.F[0, 0] == 0.0  # the worst value of a maximised objective, not a flattering one
+
+
+def test_csv_cells_that_a_spreadsheet_would_run_are_quoted():
+    from app.files import csv_cell
+
+    assert [csv_cell(v) for v in ("=HYPERLINK(1)", "+1", "-x", "@a", "ok", 1.5, -2.0)] == \
+        ["'=HYPERLINK(1)", "'+1", "'-x", "'@a", "ok", 1.5, -2.0]

@@ -90,7 +90,7 @@ def test_get_run_stays_fast_while_two_workers_compute(tmp_path):
             with urllib.request.urlopen(base + "/runs?status=running", timeout=5) as r:
                 return json.loads(r.read())["total"] == 2
 
-        wait_until(running, 60, what="two running runs")
+        wait_until(running, 240, what="two running runs")  # (a fresh checkout's workers compile the kernels first)
 
         def computing():  # both past their first generation (the workers compute, not start)
             gens = []

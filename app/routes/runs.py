@@ -19,8 +19,9 @@ from model import describe_validation_error, evaluate_stiffness, preset
 from optimizer import resolve_spec
 from optimizer.evaluation import front_columns
 from optimizer.resources import estimate_resources
+from optimizer.run import check_runnable
 
-from ..files import json_safe
+from ..files import csv_cell, json_safe
 from ..settings import Settings
 from ..storage.models import TERMINAL, RunStatus
 from ..storage.store import QueueFull, RunStore, StorageUnavailable
@@ -91,14 +92,25 @@ async def submit_run(run: Annotated[RunRequest, Body(description="a run spec, wh
     The fields given override the preset's (nested objects merged key by key); the spec is
     then checked whole, and refused (422) when the workers could not run it within this
     server's limits (evaluations, memory, time, checkpoint volume)."""
+    given = run.given()
+
+    def checked():  # off the event loop: a spec by variables validates its choices and its base design
+        spec = resolve_spec(given)
+        _size_check(spec, settings)
+        if spec.by_variables:
+            check_runnable(spec)
+        return spec
+
     try:
-        spec = resolve_spec(run.given())
+        spec = await anyio.to_thread.run_sync(checked)
     except ValidationError as e:
         msg = describe_validation_error(e).splitlines()[0]
         raise ApiError(422, msg, msg.split(":")[0] if ":" in msg else None) from None
     except KeyError as e:
         raise ApiError(422, str(e).strip("'\""), "preset") from None
-    _size_check(spec, settings)
+    except (ValueError, TypeError, OverflowError) as e:  # the base design cannot be evaluated
+        msg = str(e).splitlines()[0][:1000] if str(e) else type(e).__name__
+        raise ApiError(422, msg, msg.split(":")[0] if ":" in msg else "robot") from None
     try:
         info = await anyio.to_thread.run_sync(lambda: store.create_run(
             spec.model_dump(mode="json"), spec.name, spec.algorithm.generations, settings.max_queued,
@@ -179,9 +191,9 @@ def get_front(run_id: str, store: StoreDep, format: Literal["json", "csv"] = "js
         cols += [c for c in r if c not in cols and c != "design"]  # (each design is in the JSON front)
     buf = io.StringIO()
     w = csv.writer(buf)
-    w.writerow(cols)
+    w.writerow([csv_cell(c) for c in cols])
     for r in rows:
-        w.writerow(["" if r.get(c) is None else r.get(c) for c in cols])
+        w.writerow(["" if r.get(c) is None else csv_cell(r.get(c)) for c in cols])
     return Response(buf.getvalue(), media_type="text/csv",
                     headers={"Content-Disposition": f'attachment; filename="front-{info.id}.csv"'})
 

@@ -25,3 +25,7 @@ def warm_up() -> float:
         robot_stiffness(desc)
         robot_frequencies(desc)
     return time.perf_counter() - t0
+
+
+if __name__ == "__main__":  # python -m model.kernels.warm: compile (or load) every kernel once
+    print(f"kernels ready in {warm_up():.1f} s")

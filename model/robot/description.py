@@ -164,7 +164,7 @@ class RobotDescription(_M):
     robot: Literal["general"]
     name: Annotated[str, Field(max_length=200)] = "robot"
     description: Annotated[str, Field(max_length=5000)] | None = None
-    parameters: dict[str, float] = Field(default_factory=dict)
+    parameters: dict[str, float] = Field(default_factory=dict, max_length=1000)
     materials: Annotated[dict[str, Material], Field(min_length=1)]
     sections: dict[str, Section] = Field(default_factory=dict)
     bodies: Annotated[list[BodySpec], Field(min_length=1, max_length=200)]
