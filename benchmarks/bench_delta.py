@@ -9,7 +9,9 @@ along its cycle; n designs (random lengths and bar diameters) at one pose each.
 Baselines measured in the same run: the NumPy reference per row ("× NumPy"), a Python loop over
 single design-poses on the NumPy reference, and the independent OpenSees model of
 tests/reference (one static model per design-pose); last, the kernels' compile and cached-load
-times.
+times.  The six lowest frequencies (``delta_frequencies(..., n=6)``: the compiled
+`model.kernels.modal.delta_modal_batch`) have their rows beside the NumPy reference's (its full
+spectrum, the first six); ``--six`` prints those rows alone.
 """
 
 from __future__ import annotations
@@ -48,12 +50,17 @@ def random_designs(n: int, rng) -> list[DeltaDesign]:
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="shorter timings (CI smoke run)")
+    ap.add_argument("--six", action="store_true", help="only the six-lowest frequency rows")
     args = ap.parse_args()
     min_time = 0.1 if args.quick else 0.5
     rng = np.random.default_rng(0)
     design = delta_preset()
     one = as_delta_batch(design)
     ref = np.array(design.reference_pose.as_tuple())
+    if args.six:
+        print("(--six: no loop or FE baseline measured; the × loop column is the rate itself)")
+        six_rows(RateTable(1.0, None, 36).row, one, ref, rng, min_time)
+        return 0
     loop_poses = delta_cycle_poses(ref, 32)
     with numpy_reference():
         loop_rate = len(loop_poses) / timed(lambda: [delta_stiffness(one, p[None]) for p in loop_poses], min_time)
@@ -83,6 +90,7 @@ def main() -> int:
     for n in (100, 10_000):
         poses = delta_cycle_poses(ref, n)
         row(n, "frequencies: 1 design × n poses", *timed_both(lambda p=poses: delta_frequencies(one, p), min_time))
+    six_rows(row, one, ref, rng, min_time)
     described = compile_robot(as_description(design))
     for n in (100, 10_000):
         poses = delta_cycle_poses(ref, n)
@@ -95,6 +103,16 @@ def main() -> int:
         "print(time.perf_counter() - t)")
     print(f"\nkernels' first call (Delta 6×6 + indices): compile {first:.2f} s, from numba's cache {cached:.3f} s")
     return 0
+
+
+def six_rows(row, one, ref, rng, min_time: float) -> None:
+    """The six lowest frequencies (compiled) beside the NumPy reference, batch 100 and 10 000."""
+    for n in (100, 10_000):
+        poses = delta_cycle_poses(ref, n)
+        row(n, "six lowest: 1 design × n poses", *timed_both(lambda p=poses: delta_frequencies(one, p, n=6), min_time))
+    for n in (100, 10_000):
+        batch = as_delta_batch(random_designs(n, rng))
+        row(n, "six lowest: n designs × 1 pose", *timed_both(lambda b=batch: delta_frequencies(b, n=6), min_time))
 
 
 if __name__ == "__main__":

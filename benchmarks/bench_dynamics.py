@@ -5,7 +5,10 @@
 One core.  Frequencies of the 20-coordinate model (K and M assembled, generalized
 eigenproblem) in design-poses/s at batch 1, 100 and 10 000, beside a Python loop over
 single design-poses and the FE route (an OpenSees modal analysis per design-pose), all
-measured in this run; and the wall time of `smg analyze` on the reference design.
+measured in this run; the six lowest alone (``natural_frequencies(..., n=6)``: the compiled
+`model.kernels.modal.smg_modal_batch`) beside the NumPy reference at the same shapes
+("× NumPy", ``SMG_KERNELS=numpy``: the full spectrum, its first six); and the wall time of
+`smg analyze` on the reference design.  ``--six`` prints the six-lowest rows alone.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-from bench_stiffness import RateTable, random_vectors, timed  # noqa: E402
+from bench_stiffness import RateTable, random_vectors, timed, timed_both  # noqa: E402
 
 from model import DesignBatch, cycle_poses, evaluate_stiffness, preset  # noqa: E402
 from model.smg.dynamics import natural_frequencies  # noqa: E402
@@ -31,10 +34,15 @@ from model.smg.dynamics import natural_frequencies  # noqa: E402
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--six", action="store_true", help="only the six-lowest rows")
     args = ap.parse_args()
     min_time = 0.1 if args.quick else 0.5
     base = preset()
     one = DesignBatch.from_designs(base)
+    if args.six:
+        print("(--six: no loop or FE baseline measured; the × loop column is the rate itself)")
+        six_rows(RateTable(1.0, None, 30).row, base, one, min_time)
+        return 0
     poses = cycle_poses(one.reference_pose[0], 2.0, 32)
     loop_rate = len(poses) / timed(lambda: [natural_frequencies(one, p[None]) for p in poses], min_time)
     fe_rate = None
@@ -68,6 +76,8 @@ def main() -> int:
     for n in (100, 10_000):
         b = DesignBatch.from_thesis_vectors(random_vectors(n, rng), base)
         row(n, "n designs × 1 pose", timed(lambda b=b: natural_frequencies(b), min_time))
+    print()
+    six_rows(row, base, one, min_time)
     from app.analysis import write_analysis
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -76,6 +86,17 @@ def main() -> int:
         wall = time.perf_counter() - t0
     print(f"\nsmg analyze reference --samples 101 (all analyses, 8 plots, CSV, JSON): {wall:.2f} s wall")
     return 0
+
+
+def six_rows(row, base, one, min_time: float) -> None:
+    """The six lowest frequencies (compiled) beside the NumPy reference, batch 100 and 10 000."""
+    rng = np.random.default_rng(2)
+    for n in (100, 10_000):
+        p = cycle_poses(one.reference_pose[0], 2.0, n)
+        row(n, "six lowest: 1 design × n poses", *timed_both(lambda p=p: natural_frequencies(one, p, n=6), min_time))
+    for n in (100, 10_000):
+        b = DesignBatch.from_thesis_vectors(random_vectors(n, rng), base)
+        row(n, "six lowest: n designs × 1 pose", *timed_both(lambda b=b: natural_frequencies(b, n=6), min_time))
 
 
 if __name__ == "__main__":

@@ -163,13 +163,66 @@ def delta_stiffness(designs, poses=None, *, cycle: int | None = None) -> DeltaSt
                                 np.where(ok[..., None], theta, np.nan), idle, ok, reason)
 
 
+_SINGULAR_FREQ = "singular stiffness (a mechanism)"
+
+
+def _dmass(b: DeltaBatch) -> np.ndarray:
+    """The batch's inertia rows for :func:`model.kernels.modal.delta_modal_batch` (`DMASS_FIELDS`), (nd, 16)."""
+    nd = len(b)
+    col = lambda x: np.broadcast_to(np.asarray(x, dtype=float), (nd,))  # noqa: E731
+    vec = lambda x: np.broadcast_to(np.asarray(x, dtype=float), (nd, 3))  # noqa: E731
+    return np.ascontiguousarray(np.column_stack([
+        col(b.elbow_mass), vec(b.elbow_com), vec(b.elbow_inertia), col(b.platform_mass), vec(b.platform_com),
+        vec(b.platform_inertia), col(b.arm.mass_per_length * np.asarray(b.geometry.upper_arm)),
+        col(b.bar.mass_per_length * np.asarray(b.geometry.forearm))]))
+
+
+def _delta_frequencies_compiled(b: DeltaBatch, p: np.ndarray, lumped: bool, n: int) -> FrequencyResult | None:
+    """The `n` lowest frequencies by :func:`model.kernels.modal.delta_modal_batch`; None when the
+    reference keeps other coordinates than the 24 (massless elbows or platform: condensed there)."""
+    from ..kernels.modal import MASSLESS_TOL, delta_modal_batch
+
+    nd, npose = p.shape[:2]
+    pk = p[:1] if nd > 1 and p.strides[0] == 0 else p  # poses shared by every design
+    pk = np.ascontiguousarray(pk, dtype=float)
+    lam = np.empty((nd, npose, n))
+    code = np.empty((nd, npose), dtype=np.int64)
+    mdiag = np.empty((nd, npose, 2))
+    delta_modal_batch(_packed(b), _dmass(b), _AXES[0], _AXES[1], pk, bool(lumped), lam, code, mdiag)
+    top = mdiag.max(axis=(0, 1))
+    if not (top.size and np.all(top > MASSLESS_TOL * max(float(top.max()), 1e-300))):
+        return None  # a group without inertia: the reference condenses it
+    ok = code == 0
+    if ok.all():
+        reason = np.full((nd, npose), "", dtype=object)
+    else:
+        reason = np.array(["", _OUT_OF_REACH, _SINGULAR_FREQ], dtype=object)[code]
+    return FrequencyResult(b.names, p, frequencies_from_eigenvalues(lam), None, ok, reason)
+
+
 def delta_frequencies(designs, poses=None, *, cycle: int | None = None, lumped: bool = False,
-                      modes: bool = False) -> FrequencyResult:
-    """Natural frequencies ``K v = ω² M v`` (massless members, or half of each member's mass
+                      modes: bool = False, n: int | None = None) -> FrequencyResult:
+    """Natural frequencies ``K v = ω² M v`` (4.12) (massless members, or half of each member's mass
     lumped at each end with `lumped`), in Hz, at poses (see `delta_poses`): 24 per pose, in
-    the coordinates of the three elbow bodies (SAD at E_k) and the platform (at P)."""
+    the coordinates of the three elbow bodies (SAD at E_k) and the platform (at P).
+
+    n: only the n lowest (n_designs, n_poses, n), by the compiled kernel
+    :func:`model.kernels.delta_modal_batch <model.kernels.modal.delta_modal_batch>` (K and M assembled
+    per design-pose, the reciprocal pencil reduced by a Cholesky factor of K) unless ``SMG_KERNELS=numpy``
+    or `modes`; equal to the first n of the full spectrum (the NumPy reference below)."""
     b = as_delta_batch(designs)
     p = delta_poses(b, poses, cycle)
+    if n is not None:
+        if not 1 <= int(n) <= 24:
+            raise ValueError(f"n: between 1 and 24, got {n}")
+        n = int(n)
+        if kernels_enabled() and not modes:
+            out = _delta_frequencies_compiled(b, p, lumped, n)
+            if out is not None and out.frequencies_hz.shape[-1] == n:
+                return out
+        full = delta_frequencies(b, p, lumped=lumped, modes=modes)
+        return FrequencyResult(full.names, full.poses, full.frequencies_hz[..., :n],
+                               None if full.modes is None else full.modes[..., :n], full.ok, full.reason)
     bb = b.with_pose_axes(1)
     theta, reach = inverse_kinematics(bb.geometry, p)
     st = delta_structure(bb, p, np.where(reach[..., None], theta, 0.0))
@@ -182,10 +235,9 @@ def delta_frequencies(designs, poses=None, *, cycle: int | None = None, lumped: 
     kk, mm = np.where(ok[..., None, None], k, eye), np.where(ok[..., None, None], m, eye)
     lam, vec = generalized_eigh(kk, mm, True) if modes else (squared_frequencies(kk, mm), None)
     freq = frequencies_from_eigenvalues(lam)
-    reason = np.where(reach, np.where(ok, "", "singular stiffness (a mechanism)"),
-                      "pose out of reach (an upper arm and its bars cannot close the loop)").astype(object)
+    reason = np.where(reach, np.where(ok, "", _SINGULAR_FREQ), _OUT_OF_REACH).astype(object)
     return FrequencyResult(b.names, p, np.where(ok[..., None], freq, np.nan),
-                                None if vec is None else np.where(ok[..., None, None], vec, np.nan), ok, reason)
+                           None if vec is None else np.where(ok[..., None, None], vec, np.nan), ok, reason)
 
 
 def delta_moving_mass(design: DeltaDesign) -> dict[str, float]:

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..assembly import Assembly
 from ..inertia import FrequencyResult, generalized_eigh, point_mass_inertia, rigid_body_inertia
+from ..kernels import kernels_enabled
 from .evaluate import Postures, pi_joints_at, postures
 from .kinematics import E_Z, limb_points
 from .stiffness import limb_rotation, pi_joints_in_f0, robot_assembly
@@ -98,22 +99,65 @@ def _lump_members(asm: Assembly, sub, pts) -> None:
 
 
 def natural_frequencies(designs, poses=None, *, cycle: int | None = None, lumped: bool = False,
-                        modes: bool = False) -> FrequencyResult:
-    """Natural frequencies of every design at every pose (batched; see module doc).
+                        modes: bool = False, n: int | None = None) -> FrequencyResult:
+    """Natural frequencies of every design at every pose (batched; see module doc): ``K v = ω² M v``
+    with K (4.12) and M (4.49)–(4.52) in the 20 coordinates, (n_designs, n_poses, 20) Hz, lowest first.
 
     lumped: half of each member's mass on each of its end bodies (the drive unit's share
-    does not move).  modes: also return the mode shapes.
+    does not move).  modes: also return the mode shapes (…, 20, 20).  n: only the n lowest
+    (…, n) (and modes' first n columns), the same values as the first n of the full spectrum; by the
+    compiled kernel :func:`model.kernels.modal.smg_modal_batch` (K and M assembled per design-pose,
+    Cholesky of M, Householder tridiagonalisation, implicit QL) unless ``SMG_KERNELS=numpy`` or `modes`.
     """
+    if n is not None and not 1 <= int(n) <= 20:
+        raise ValueError(f"n: between 1 and 20, got {n}")
+    width = 20 if n is None else int(n)
+    if n is not None and not modes and kernels_enabled():
+        return _natural_frequencies_compiled(designs, poses, cycle, lumped, width)
     post = postures(designs, poses, cycle)
     nd, npose = post.poses.shape[:2]
-    freq = np.full((nd, npose, 20), np.nan)
-    shapes = np.full((nd, npose, 20, 20), np.nan) if modes else None
+    freq = np.full((nd, npose, width), np.nan)
+    shapes = np.full((nd, npose, 20, width), np.nan) if modes else None
     ok, reason = post.ok.copy(), post.reason.copy()
     if post.vidx.size:
         k, m, _ = robot_dynamics(post, lumped)
         lam, vec = generalized_eigh(k, m, vectors=modes)
+        lam, vec = lam[..., :width], None if vec is None else vec[..., :width]
         f = np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi)
         freq[post.vidx] = np.where(post.subok[..., None], f, np.nan)
         if modes:
             shapes[post.vidx] = np.where(post.subok[..., None, None], vec, np.nan)
     return FrequencyResult(list(post.batch.names), post.poses, freq, shapes, ok, reason)
+
+
+def _natural_frequencies_compiled(designs, poses, cycle, lumped: bool, n: int) -> FrequencyResult:
+    """The n lowest frequencies by :func:`model.kernels.modal.smg_modal_batch` (K and M assembled and
+    the pencil solved per design-pose); ok and reasons as `postures`'."""
+    from ..kernels.modal import smg_modal_batch
+    from .evaluate import _STATUS_REASONS, _poses, as_batch
+
+    batch = as_batch(designs)
+    p = _poses(batch, poses, cycle)
+    nd, npose = p.shape[:2]
+    pk = p[:1] if nd > 1 and p.strides[0] == 0 else p  # poses shared by every design
+    pk = np.ascontiguousarray(pk, dtype=float)
+    b = batch.bodies
+    smass = np.ascontiguousarray(np.concatenate(
+        [np.column_stack([b.mass[:, i], b.com[:, i], b.inertia[:, i]]) for i in (1, 2, 3)], axis=1), dtype=float)
+    lengths = (batch.geometry.l2, batch.geometry.l3)
+    halves = [np.ascontiguousarray(0.5 * np.asarray(mpl, dtype=float) * np.asarray(lengths[k], dtype=float)[:, None]
+                                   * (1.0 if lumped else 0.0)) for k, mpl in enumerate(batch.mass_per_length)]
+    lam = np.empty((nd, npose, n))
+    code = np.empty((nd, npose), dtype=np.int64)
+    smg_modal_batch(*batch.kernel_arrays, smass, halves[0], halves[1], pk, lam, code)
+    if np.any(code == 9):
+        raise np.linalg.LinAlgError("Matrix is not positive definite")
+    ok = code == 0
+    if ok.all():
+        reason = np.full((nd, npose), "", dtype=object)
+    else:
+        reason = _STATUS_REASONS[code]
+        own = code == 1
+        if own.any():
+            reason[own] = np.broadcast_to(batch.reason[:, None], (nd, npose))[own]
+    return FrequencyResult(list(batch.names), p, np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi), None, ok, reason)

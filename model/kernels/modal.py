@@ -1,0 +1,974 @@
+"""Compiled natural frequencies: the lowest eigenvalues of the elastodynamic pencil ``K v = ω² M v``
+(thesis (4.12), (4.49)–(4.52)), design-pose by design-pose, the same algorithms as the NumPy
+references (:func:`model.inertia.squared_frequencies`, :func:`model.inertia.generalized_eigh`),
+which the tests compare them with (1e-9 relative):
+
+* the pencil reduced to a standard symmetric problem by a Cholesky factor: ``M = L Lᵀ``,
+  ``A = L⁻¹ K L⁻ᵀ`` (M positive definite: the SMG), or the reciprocal pencil ``K = L Lᵀ``,
+  ``A = L⁻¹ M L⁻ᵀ``, ``μ = 1/ω²`` (M positive semidefinite: the Delta, a point mass's massless
+  rotations at +inf where ``μ ≤ 1e-12 max|μ|``);
+* A tridiagonalised by Householder reflections, its eigenvalues by the implicit QL iteration with
+  Wilkinson shifts, sorted: ω² ascending, the lowest `nlow` kept;
+* the Delta's K and M assembled here too (:func:`delta_modal_batch`): closed-form inverse
+  kinematics (DELTA.md §2), per limb the upper arm's Euler–Bernoulli elbow block (3.12)–(3.14) in
+  F0, each bar an axial spring EA/L_b between the elbow and the platform, a compliant actuator's
+  shaft angle condensed statically (it carries no inertia); the elbows' and the platform's rigid
+  inertias ``Wᵀ diag(I_c, m 1) W`` and with `lumped` half of each member's mass as a point mass at
+  each moving end.  Coordinates: the SADs [θ; δ] of elbow 1..3 (at E_k) and the platform (at P).
+
+The helpers are copies of :mod:`model.kernels.delta`'s (a compiled function that calls one in another
+file would keep a stale copy of it in numba's cache).  Status codes: 0 ok, 1 out of reach, 2 singular
+stiffness (K not finite or not positive definite; M not positive definite in the SMG's pencil).
+Units SI, rotations first.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._jit import jit
+
+__all__ = ["pencil_lowest_batch", "delta_modal_batch", "smg_modal_batch", "DMASS_FIELDS", "MASSLESS_TOL"]
+
+#: per-design inertia row of :func:`delta_modal_batch`: kg, m (elbow frame (u_k, t_k, e_z) from E_k;
+#: the platform's in F0 from its centre), kg·m² (principal, in those axes), the members' masses (kg)
+DMASS_FIELDS = ("elbow_mass", "elbow_com_x", "elbow_com_y", "elbow_com_z", "elbow_ixx", "elbow_iyy", "elbow_izz",
+                "platform_mass", "platform_com_x", "platform_com_y", "platform_com_z", "platform_ixx",
+                "platform_iyy", "platform_izz", "arm_mass", "bar_mass")
+MASSLESS_TOL = 1e-12  # = the threshold of model.inertia.squared_frequencies
+REACH_TOL = 1e-9  # = model.delta.kinematics.REACH_TOL
+_TWO_PI = 2.0 * np.pi
+_EPS = 2.220446049250313e-16
+
+
+@jit
+def _cholesky(a, n, low):
+    """low (n, n) lower triangle with ``a = L Lᵀ``; False unless a is positive definite."""
+    for j in range(n):
+        s = a[j, j]
+        for k in range(j):
+            s -= low[j, k] * low[j, k]
+        if not s > 0.0:
+            return False
+        dj = np.sqrt(s)
+        low[j, j] = dj
+        for i in range(j + 1, n):
+            s = a[i, j]
+            for k in range(j):
+                s -= low[i, k] * low[j, k]
+            low[i, j] = s / dj
+        for i in range(j):
+            low[i, j] = 0.0
+    return True
+
+
+@jit
+def _reduce(low, b, n, y, out):
+    """out = L⁻¹ B L⁻ᵀ (n, n), symmetrised, for symmetric b; y (n, n) scratch.  Zero entries of
+    L (the block sparsity of the robots' K and M) are skipped."""
+    for rep in range(2):
+        src = b if rep == 0 else y
+        dst = y if rep == 0 else out
+        # dst = L⁻¹ srcᵀ by rows (src symmetric on the first pass; y = L⁻¹B, so the second
+        # pass solves L X = (L⁻¹ B)ᵀ = B L⁻ᵀ)
+        for i in range(n):
+            for c in range(n):
+                dst[i, c] = src[c, i]
+            for j in range(i):
+                lij = low[i, j]
+                if lij != 0.0:
+                    for c in range(n):
+                        dst[i, c] -= lij * dst[j, c]
+            inv = 1.0 / low[i, i]
+            for c in range(n):
+                dst[i, c] *= inv
+    for i in range(n):
+        for j in range(i):
+            v = 0.5 * (out[i, j] + out[j, i])
+            out[i, j] = v
+            out[j, i] = v
+
+
+@jit
+def _householder(a, n, d, e, v, w):
+    """The tridiagonal of symmetric a (n, n) (its lower triangle; destroyed) by Householder reflections
+    (``A ← H A H``, H = 1 − τ v vᵀ, column by column, as LAPACK's dsytd2): diagonal d (n,),
+    subdiagonal e[1:] (e[i] couples i − 1 and i); v, w (n,) scratch."""
+    for k in range(n - 2):
+        alpha = a[k + 1, k]
+        xn = 0.0
+        for i in range(k + 2, n):
+            xn += a[i, k] * a[i, k]
+        d[k] = a[k, k]
+        if xn == 0.0:
+            e[k + 1] = alpha
+            continue
+        beta = np.sqrt(alpha * alpha + xn)
+        if alpha >= 0.0:
+            beta = -beta
+        tau = (beta - alpha) / beta
+        scal = 1.0 / (alpha - beta)
+        e[k + 1] = beta
+        v[k + 1] = 1.0
+        for i in range(k + 2, n):
+            v[i] = a[i, k] * scal
+        for i in range(k + 1, n):
+            w[i] = 0.0
+        for i in range(k + 1, n):  # p = A22 v from the lower triangle: row i's part and its transpose
+            vi = v[i]
+            acc = a[i, i] * vi
+            for j in range(k + 1, i):
+                aij = a[i, j]
+                acc += aij * v[j]
+                w[j] += aij * vi
+            w[i] += acc
+        pv = 0.0
+        for i in range(k + 1, n):
+            w[i] *= tau
+            pv += w[i] * v[i]
+        half = 0.5 * tau * pv
+        for i in range(k + 1, n):  # w = p − (τ/2)(pᵀv) v
+            w[i] -= half * v[i]
+        for i in range(k + 1, n):  # A22 −= v wᵀ + w vᵀ (its lower triangle)
+            vi, wi = v[i], w[i]
+            for j in range(k + 1, i + 1):
+                a[i, j] -= vi * w[j] + wi * v[j]
+    if n >= 2:
+        d[n - 2] = a[n - 2, n - 2]
+        e[n - 1] = a[n - 1, n - 2]
+    d[n - 1] = a[n - 1, n - 1]
+    e[0] = 0.0
+
+
+@jit
+def _tridiagonal_eigenvalues(a, n, d, e, v, w):
+    """All eigenvalues (unsorted) into d (n,) of symmetric a (n, n) (both triangles; destroyed):
+    :func:`_householder` then :func:`_ql`; e, v, w (n,) scratch.  False if the iteration does not
+    converge."""
+    _householder(a, n, d, e, v, w)
+    return _ql(d, e, n)
+
+
+@jit
+def _ql(d, e, n):
+    """Eigenvalues of the tridiagonal (d (n,) diagonal, e[1:] subdiagonal) into d, by the implicit QL
+    iteration with Wilkinson shifts; False if it does not converge."""
+    for i in range(1, n):
+        e[i - 1] = e[i]
+    e[n - 1] = 0.0
+    for ll in range(n):
+        it = 0
+        while True:
+            m = ll
+            while m < n - 1:
+                dd = abs(d[m]) + abs(d[m + 1])
+                if abs(e[m]) <= _EPS * dd:
+                    break
+                m += 1
+            if m == ll:
+                break
+            it += 1
+            if it > 60:
+                return False
+            g = (d[ll + 1] - d[ll]) / (2.0 * e[ll])
+            r = np.sqrt(g * g + 1.0)
+            g = d[m] - d[ll] + e[ll] / (g + (r if g >= 0.0 else -r))
+            s = 1.0
+            c = 1.0
+            p = 0.0
+            early = False
+            for i in range(m - 1, ll - 1, -1):
+                f = s * e[i]
+                b = c * e[i]
+                r = np.sqrt(f * f + g * g)
+                e[i + 1] = r
+                if r == 0.0:
+                    d[i + 1] -= p
+                    e[m] = 0.0
+                    early = True
+                    break
+                s = f / r
+                c = g / r
+                g = d[i + 1] - p
+                r = (d[i] - g) * s + 2.0 * c * b
+                p = s * r
+                d[i + 1] = g + p
+                g = c * r - b
+            if early:
+                continue
+            d[ll] -= p
+            e[ll] = g
+            e[m] = 0.0
+    return True
+
+
+@jit
+def _sturm_below(d, e, n, x):
+    """How many eigenvalues of the tridiagonal (d, e[1:]) are below x (Sylvester's inertia of the
+    LDLᵀ pivots of T − x)."""
+    count = 0
+    q = d[0] - x
+    if q < 0.0:
+        count += 1
+    for i in range(1, n):
+        if q == 0.0:
+            q = _EPS * (abs(d[i - 1]) + abs(e[i]) + abs(x)) + 1e-300
+        q = d[i] - x - e[i] * e[i] / q
+        if q < 0.0:
+            count += 1
+    return count
+
+
+@jit
+def _dqds_lowest(d, e, n, k, out, q, ee, qh, eh, got):
+    """The k lowest eigenvalues, ascending, into out (k,) of the tridiagonal (d (n,), e[1:]) by the
+    differential qd algorithm with shifts (dqds) on the LDLᵀ of T − σ: each transform must keep its
+    pivots positive (Sylvester: the shift is below the spectrum, else it is retried smaller), the
+    shifts are Laguerre's lower bounds of the least eigenvalue, the bottom deflates when its coupling
+    falls below rounding.  A nearly split tridiagonal may deflate other eigenvalues first: they are
+    collected (got (n,)) until a Sturm count shows that the k lowest of them are the k lowest of T.
+    False (the caller falls back to QL) when anything fails.  q, ee, qh, eh (n,) scratch."""
+    if n == 1:
+        out[0] = d[0]
+        return True
+    sigma = 0.0
+    for attempt in range(2):
+        ok = True
+        qv = d[0] - sigma
+        for i in range(n - 1):
+            if not qv > 0.0:
+                ok = False
+                break
+            q[i] = qv
+            ee[i] = e[i + 1] * e[i + 1] / qv
+            qv = d[i + 1] - sigma - ee[i]
+        if ok and qv > 0.0:
+            q[n - 1] = qv
+            break
+        gl = d[0]
+        gu = d[0]
+        for i in range(n):  # Gershgorin bounds
+            r = (abs(e[i]) if i > 0 else 0.0) + (abs(e[i + 1]) if i < n - 1 else 0.0)
+            gl = min(gl, d[i] - r)
+            gu = max(gu, d[i] + r)
+        sigma = gl - 1e-8 * (abs(gl) + abs(gu)) - 1e-300
+        if attempt == 1:
+            return False
+    m = n
+    found = 0
+    for _it in range(40 * n):
+        if found >= k and _lowest_verified(d, e, n, k, got, found, out):
+            return True
+        if m == 0:
+            return False
+        if m == 1:
+            got[found] = sigma + q[0]
+            found += 1
+            m = 0
+            continue
+        if ee[m - 2] <= _EPS * (abs(sigma) + q[m - 1]) * 0.5:
+            got[found] = sigma + q[m - 1]
+            found += 1
+            m -= 1
+            continue
+        # Laguerre's step from 0 for det(T − x) (a lower bound of the least eigenvalue, cubic):
+        # the pivots q_j(x) of T − x and their derivatives at x = 0, G = −Σ q'/q = tr T⁻¹,
+        # H = Σ (q'/q)² − q''/q = tr T⁻²
+        inv = 1.0 / q[0]
+        d1 = -1.0
+        d2 = 0.0
+        gsum = -d1 * inv
+        hsum = d1 * d1 * inv * inv
+        for j in range(1, m):
+            r = ee[j - 1] * inv
+            d2 = r * (d2 - 2.0 * d1 * d1 * inv)
+            d1 = -1.0 + r * d1
+            inv = 1.0 / q[j]
+            gsum -= d1 * inv
+            hsum += d1 * d1 * inv * inv - d2 * inv
+        disc = (m - 1) * (m * hsum - gsum * gsum)
+        tau = m / (gsum + np.sqrt(disc if disc > 0.0 else 0.0))
+        if not tau > 0.0:
+            tau = 0.0
+        done = False
+        for retry in range(4):
+            dd = q[0] - tau
+            good = True
+            for i in range(m - 1):
+                qq = dd + ee[i]
+                if not qq > 0.0:
+                    good = False
+                    break
+                qh[i] = qq
+                t = q[i + 1] / qq
+                eh[i] = ee[i] * t
+                dd = dd * t - tau
+            if good and dd > 0.0:
+                qh[m - 1] = dd
+                done = True
+                break
+            tau = (0.999 if retry == 0 else 0.25) * tau if retry < 2 else 0.0
+        if not done:
+            return False
+        sigma += tau
+        for i in range(m):
+            q[i] = qh[i]
+        for i in range(m - 1):
+            ee[i] = eh[i]
+    return False
+
+
+@jit
+def _lowest_verified(d, e, n, k, got, found, out):
+    """out (k,) = the k lowest of the `found` eigenvalues in got, ascending; whether T has exactly k
+    eigenvalues up to the k-th of them (a Sturm count; a tie there: False)."""
+    for i in range(k):
+        out[i] = np.inf
+    for j in range(found):  # insertion into the k lowest
+        x = got[j]
+        if x < out[k - 1]:
+            i = k - 1
+            while i > 0 and out[i - 1] > x:
+                out[i] = out[i - 1]
+                i -= 1
+            out[i] = x
+    top = out[k - 1]
+    tol = 1e-10 * (abs(top) + abs(out[0])) + 1e-300
+    return _sturm_below(d, e, n, top + tol) == k
+
+
+@jit
+def _sort(d, n):
+    for i in range(1, n):
+        v = d[i]
+        j = i - 1
+        while j >= 0 and d[j] > v:
+            d[j + 1] = d[j]
+            j -= 1
+        d[j + 1] = v
+
+
+@jit
+def _lowest(k, m, n, reciprocal, nlow, low, y, a, d, e, v, w, lam):
+    """The lowest `nlow` ω² of ``K v = ω² M v`` (k, m (n, n)) into lam, ascending; False when the
+    factored matrix (K with `reciprocal`, else M) is not positive definite.  low, y, a (n, n),
+    d, e, v, w (n,) scratch (a's rows also hold the dqds arrays).
+
+    The reduced matrix A is tridiagonalised; fewer than half its eigenvalues: the extreme ones by
+    :func:`_dqds_lowest` (the reciprocal pencil's largest μ as the lowest of ``c 1 − T``, c the
+    Gershgorin bound), else (or should dqds fail) all by :func:`_ql`."""
+    if not _cholesky(k if reciprocal else m, n, low):
+        return False
+    _reduce(low, m if reciprocal else k, n, y, a)
+    _householder(a, n, d, e, v, w)
+    if 2 * nlow <= n and n >= 8:
+        c = 0.0
+        if reciprocal:
+            for i in range(n):
+                r = (abs(e[i]) if i > 0 else 0.0) + (abs(e[i + 1]) if i < n - 1 else 0.0)
+                c = max(c, d[i] + r)
+            for i in range(n):
+                v[i] = c - d[i]
+        else:
+            for i in range(n):
+                v[i] = d[i]
+        er = a[5]
+        for i in range(n):
+            er[i] = e[i]
+        if v[0] < v[n - 1]:  # the least at the bottom, where dqds deflates (as LAPACK's dlasq flips)
+            for i in range(n // 2):
+                v[i], v[n - 1 - i] = v[n - 1 - i], v[i]
+            for i in range(1, n):
+                er[i] = e[n - i]
+        if _dqds_lowest(v, er, n, nlow, w, a[0], a[1], a[2], a[3], a[4]):
+            if reciprocal:
+                top = c - w[0]
+                for i in range(nlow):
+                    mu = c - w[i]
+                    lam[i] = 1.0 / mu if mu > MASSLESS_TOL * top else np.inf
+            else:
+                for i in range(nlow):
+                    lam[i] = w[i]
+            return True
+    if not _ql(d, e, n):
+        return False
+    _sort(d, n)
+    if reciprocal:  # μ descending: the lowest ω first; massless directions (μ ≈ 0) at +inf
+        top = max(abs(d[0]), abs(d[n - 1]))
+        for i in range(nlow):
+            mu = d[n - 1 - i]
+            lam[i] = 1.0 / mu if mu > MASSLESS_TOL * top else np.inf
+    else:
+        for i in range(nlow):
+            lam[i] = d[i]
+    return True
+
+
+@jit
+def pencil_lowest_batch(k, m, reciprocal, lam_out, code_out):
+    """The lowest nlow ω² (rad²/s²) of ``K v = ω² M v`` per item: k, m (N, n, n) (K positive definite
+    with `reciprocal`, else M); lam_out (N, nlow) ascending; code_out (N,) 0 ok, 2 not positive
+    definite (lam NaN)."""
+    nn = k.shape[1]
+    nlow = lam_out.shape[1]
+    low = np.empty((nn, nn))
+    y = np.empty((nn, nn))
+    a = np.empty((nn, nn))
+    d = np.empty(nn)
+    e = np.empty(nn)
+    v = np.empty(nn)
+    w = np.empty(nn)
+    for it in range(k.shape[0]):
+        if _lowest(k[it], m[it], nn, reciprocal, nlow, low, y, a, d, e, v, w, lam_out[it]):
+            code_out[it] = 0
+        else:
+            code_out[it] = 2
+            for i in range(nlow):
+                lam_out[it, i] = np.nan
+
+
+@jit
+def _delta_ik(g, p, u, theta):
+    """θ (3,) for TCP position p (3,) (NaN if out of reach); returns whether reachable (a copy
+    of :func:`model.kernels.delta._ik`)."""
+    big_r, la, lb, r, h = g[0], g[1], g[2], g[4], g[5]
+    pcx, pcy, pcz = p[0], p[1], p[2] - h
+    ok = True
+    for k in range(3):
+        dx = (pcx + r * u[k, 0]) - big_r * u[k, 0]
+        dy = (pcy + r * u[k, 1]) - big_r * u[k, 1]
+        dz = (pcz + r * u[k, 2]) - big_r * u[k, 2]
+        a = dx * u[k, 0] + dy * u[k, 1] + dz * u[k, 2]
+        c = dz
+        rho = np.hypot(a, c)
+        kk = (dx * dx + dy * dy + dz * dz + la * la - lb * lb) / (2 * la)
+        ratio = kk / rho if rho != 0.0 else (np.nan if kk == 0.0 else np.inf * kk)
+        if not abs(ratio) < 1 - REACH_TOL:
+            ok = False
+        rc = min(max(ratio, -1.0), 1.0) if ratio == ratio else ratio
+        t = np.arctan2(c, a) - np.arccos(rc) + np.pi
+        m = np.fmod(t, _TWO_PI)
+        if m < 0.0:
+            m += _TWO_PI
+        theta[k] = m - np.pi
+    return ok
+
+
+@jit
+def _beam_local(L, ea, gj, ei_y, ei_z, kl):
+    """The Euler–Bernoulli 12×12 (3.12)–(3.14) in the member frame (a copy of
+    :func:`model.kernels.delta._beam_local`)."""
+    for i in range(12):
+        for j in range(12):
+            kl[i, j] = 0.0
+    ax = ea / L
+    to = gj / L
+    z12, z6, z4, z2 = 12 * ei_z / L**3, 6 * ei_z / L**2, 4 * ei_z / L, 2 * ei_z / L
+    y12, y6, y4, y2 = 12 * ei_y / L**3, 6 * ei_y / L**2, 4 * ei_y / L, 2 * ei_y / L
+    kl[3, 3], kl[3, 9], kl[9, 9] = ax, -ax, ax
+    kl[0, 0], kl[0, 6], kl[6, 6] = to, -to, to
+    kl[4, 4], kl[4, 2], kl[4, 10], kl[4, 8] = z12, z6, -z12, z6
+    kl[2, 2], kl[2, 10], kl[2, 8] = z4, -z6, z2
+    kl[10, 10], kl[10, 8], kl[8, 8] = z12, -z6, z4
+    kl[5, 5], kl[5, 1], kl[5, 11], kl[5, 7] = y12, -y6, -y12, -y6
+    kl[1, 1], kl[1, 11], kl[1, 7] = y4, y6, y2
+    kl[11, 11], kl[11, 7], kl[7, 7] = y12, y6, y4
+    for i in range(12):
+        for j in range(i + 1, 12):
+            v = kl[i, j] if kl[i, j] != 0.0 else kl[j, i]
+            kl[i, j] = v
+            kl[j, i] = v
+
+
+@jit
+def _add_inertia(mm, o, mass, c0, c1, c2, rot, i0, i1, i2):
+    """mm[o:o+6, o:o+6] += ``Wᵀ diag(I_c, m 1) W`` (W the transfer to the COM at offset c from the
+    reference point), I_c = R diag(i) Rᵀ with rot (3, 3) the principal axes as columns."""
+    r = (c0, c1, c2)
+    for i in range(3):
+        for j in range(3):
+            ic = rot[i, 0] * i0 * rot[j, 0] + rot[i, 1] * i1 * rot[j, 1] + rot[i, 2] * i2 * rot[j, 2]
+            # I_c − m [r]² = I_c + m (|r|² 1 − r rᵀ)
+            rr = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) if i == j else 0.0
+            mm[o + i, o + j] += ic + mass * (rr - r[i] * r[j])
+    # the coupling m [r] (rotation rows, translation columns) and its transpose
+    cx = ((0.0, -c2, c1), (c2, 0.0, -c0), (-c1, c0, 0.0))
+    for i in range(3):
+        for j in range(3):
+            v = mass * cx[i][j]
+            mm[o + i, o + 3 + j] += v
+            mm[o + 3 + j, o + i] += v
+        mm[o + 3 + i, o + 3 + i] += mass
+
+
+@jit
+def delta_modal_batch(dgeo, dmass, u, t, poses, lumped, lam_out, code_out, mdiag_out):
+    """The lowest nlow ω² (rad²/s²) of the Delta's 24-coordinate pencil for nd designs × npose poses.
+
+    dgeo (nd, 12) rows of :data:`model.kernels.delta.DGEO_FIELDS`; dmass (nd, 16) rows of
+    `DMASS_FIELDS`; u, t (3, 3) the limbs' radial and motor axes (rows); poses (1 or nd, npose, 3)
+    TCP positions (m); lumped: half of each member's mass at each moving end.  Writes lam_out
+    (nd, npose, nlow) ascending (+inf: a massless direction; NaN unless ok), code_out (nd, npose)
+    (module doc) and mdiag_out (nd, npose, 2) the largest |diagonal| of M's elbow blocks and of its
+    platform block (the caller checks that both groups carry inertia)."""
+    nd = dgeo.shape[0]
+    npose = poses.shape[1]
+    nlow = lam_out.shape[2]
+    shared = poses.shape[0] == 1
+    n = 24
+    kl = np.empty((12, 12))
+    rot = np.empty((3, 3))
+    erot = np.empty((3, 3))
+    eye = np.eye(3)
+    kk = np.empty((n, n))
+    mm = np.empty((n, n))
+    low = np.empty((n, n))
+    y = np.empty((n, n))
+    aa = np.empty((n, n))
+    dv = np.empty(n)
+    ev = np.empty(n)
+    vv = np.empty(n)
+    wv = np.empty(n)
+    ge = np.empty(6)
+    gp = np.empty(6)
+    w7 = np.empty(6)
+    cpl = np.empty(6)
+    th = np.empty(3)
+    for d in range(nd):
+        g = dgeo[d]
+        q = dmass[d]
+        big_r, la, lb, half_w, r, h = g[0], g[1], g[2], 0.5 * g[3], g[4], g[5]
+        k_theta = g[11]
+        shaft = np.isfinite(k_theta)
+        kb = g[10] / lb
+        half_arm = 0.5 * q[14] if lumped else 0.0
+        half_bar = 0.5 * q[15] if lumped else 0.0
+        for ip in range(npose):
+            p = poses[0 if shared else d, ip]
+            lam = lam_out[d, ip]
+            code = 0 if _delta_ik(g, p, u, th) else 1
+            if code == 0:
+                for i in range(n):
+                    for j in range(n):
+                        kk[i, j] = 0.0
+                        mm[i, j] = 0.0
+                pcz = p[2] - h
+                for k in range(3):
+                    o = 6 * k
+                    ct, st = np.cos(th[k]), np.sin(th[k])
+                    xa0, xa1, xa2 = ct * u[k, 0], ct * u[k, 1], ct * u[k, 2] + st  # the arm's direction
+                    z0, z1, z2 = t[k, 0], t[k, 1], t[k, 2]
+                    rot[0, 0], rot[1, 0], rot[2, 0] = xa0, xa1, xa2
+                    rot[0, 1], rot[1, 1], rot[2, 1] = z1 * xa2 - z2 * xa1, z2 * xa0 - z0 * xa2, z0 * xa1 - z1 * xa0
+                    rot[0, 2], rot[1, 2], rot[2, 2] = z0, z1, z2
+                    _beam_local(la, g[6], g[7], g[9], g[8], kl)
+                    for bi in range(2):  # the arm's elbow block in F0: R kl[E, E] Rᵀ
+                        for bj in range(2):
+                            for i in range(3):
+                                for j in range(3):
+                                    acc = 0.0
+                                    for a_ in range(3):
+                                        s = 0.0
+                                        for b_ in range(3):
+                                            s += kl[6 + 3 * bi + a_, 6 + 3 * bj + b_] * rot[j, b_]
+                                        acc += rot[i, a_] * s
+                                    kk[o + 3 * bi + i, o + 3 * bj + j] = acc
+                    if shaft:  # the shaft's angle γ condensed: K_EE − c cᵀ / (sᵀ K_BB s + k_θ)
+                        for i in range(3):
+                            w7[i] = rot[0, i] * z0 + rot[1, i] * z1 + rot[2, i] * z2
+                        for bi in range(2):
+                            v0 = 0.0
+                            v1 = 0.0
+                            v2 = 0.0
+                            for qq in range(3):
+                                v0 += kl[6 + 3 * bi, qq] * w7[qq]
+                                v1 += kl[7 + 3 * bi, qq] * w7[qq]
+                                v2 += kl[8 + 3 * bi, qq] * w7[qq]
+                            for i in range(3):
+                                cpl[3 * bi + i] = rot[i, 0] * v0 + rot[i, 1] * v1 + rot[i, 2] * v2
+                        sbs = 0.0
+                        for i in range(3):
+                            for j in range(3):
+                                sbs += w7[i] * kl[i, j] * w7[j]
+                        piv = sbs + k_theta
+                        if not piv > 0.0:
+                            code = 2
+                            break
+                        for i in range(6):
+                            for j in range(6):
+                                kk[o + i, o + j] -= cpl[i] * cpl[j] / piv
+                    e0 = big_r * u[k, 0] + la * xa0
+                    e1 = big_r * u[k, 1] + la * xa1
+                    e2 = big_r * u[k, 2] + la * xa2
+                    c0, c1, c2 = p[0] + r * u[k, 0], p[1] + r * u[k, 1], pcz + r * u[k, 2]
+                    for sg in range(2):
+                        sigma = 1.0 if sg == 0 else -1.0
+                        o0, o1, o2 = sigma * half_w * z0, sigma * half_w * z1, sigma * half_w * z2
+                        be0, be1, be2 = e0 + o0, e1 + o1, e2 + o2
+                        bp0, bp1, bp2 = c0 + o0, c1 + o1, c2 + o2
+                        d0, d1, d2 = bp0 - be0, bp1 - be1, bp2 - be2
+                        nrm = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+                        b0, b1, b2 = d0 / nrm, d1 / nrm, d2 / nrm
+                        ge[0], ge[1], ge[2] = o1 * b2 - o2 * b1, o2 * b0 - o0 * b2, o0 * b1 - o1 * b0
+                        ge[3], ge[4], ge[5] = b0, b1, b2
+                        r0, r1, r2 = bp0 - p[0], bp1 - p[1], bp2 - p[2]
+                        gp[0], gp[1], gp[2] = r1 * b2 - r2 * b1, r2 * b0 - r0 * b2, r0 * b1 - r1 * b0
+                        gp[3], gp[4], gp[5] = b0, b1, b2
+                        for i in range(6):
+                            for j in range(6):
+                                kk[o + i, o + j] += kb * ge[i] * ge[j]
+                                kk[18 + i, o + j] -= kb * gp[i] * ge[j]
+                                kk[o + j, 18 + i] -= kb * gp[i] * ge[j]
+                                kk[18 + i, 18 + j] += kb * gp[i] * gp[j]
+                        if half_bar != 0.0:  # point masses at the bar's ends
+                            _add_inertia(mm, o, half_bar, o0, o1, o2, eye, 0.0, 0.0, 0.0)
+                            _add_inertia(mm, 18, half_bar, r0, r1, r2, eye, 0.0, 0.0, 0.0)
+                    for i in range(3):  # the elbow frame (u_k, t_k, e_z)
+                        erot[i, 0] = u[k, i]
+                        erot[i, 1] = z0 if i == 0 else (z1 if i == 1 else z2)
+                        erot[i, 2] = 1.0 if i == 2 else 0.0
+                    ec0 = erot[0, 0] * q[1] + erot[0, 1] * q[2] + erot[0, 2] * q[3]
+                    ec1 = erot[1, 0] * q[1] + erot[1, 1] * q[2] + erot[1, 2] * q[3]
+                    ec2 = erot[2, 0] * q[1] + erot[2, 1] * q[2] + erot[2, 2] * q[3]
+                    _add_inertia(mm, o, q[0], ec0, ec1, ec2, erot, q[4], q[5], q[6])
+                    if half_arm != 0.0:
+                        _add_inertia(mm, o, half_arm, 0.0, 0.0, 0.0, eye, 0.0, 0.0, 0.0)
+                _add_inertia(mm, 18, q[7], q[8], q[9], q[10] - h, eye, q[11], q[12], q[13])
+            top_e = 0.0
+            top_p = 0.0
+            if code == 0:
+                for i in range(18):
+                    top_e = max(top_e, abs(mm[i, i]))
+                for i in range(18, 24):
+                    top_p = max(top_p, abs(mm[i, i]))
+                for i in range(n):
+                    for j in range(n):
+                        if not np.isfinite(kk[i, j]):
+                            code = 2
+                if code == 0 and not _lowest(kk, mm, n, True, nlow, low, y, aa, dv, ev, vv, wv, lam):
+                    code = 2
+            mdiag_out[d, ip, 0] = top_e
+            mdiag_out[d, ip, 1] = top_p
+            if code != 0:
+                for i in range(nlow):
+                    lam[i] = np.nan
+            code_out[d, ip] = code
+
+
+# ---- the SMG: copies of model.kernels.smg's inverse kinematics and Π-joint (the cache note above) ----
+
+FLATTENED_TOL = 1e-3  # = model.kernels.smg.FLATTENED_TOL
+
+
+@jit
+def _smg_wrap(a):
+    """π − mod(π − a, 2π) with NumPy's (floored) modulo."""
+    t = np.pi - a
+    m = np.fmod(t, _TWO_PI)
+    if m != 0.0 and m < 0.0:
+        m += _TWO_PI
+    return np.pi - m
+
+
+@jit
+def _smg_ik(geo, pose, theta):
+    """theta (2, 4) for one pose (4,); returns (limb I reachable, limb II reachable)."""
+    l0, l1, a1, l2, l3, w_ii, a_ii, a_i, h = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5], geo[6], geo[7], geo[8]
+    phi = pose[3]
+    mx, my = np.cos(phi), np.sin(phi)
+    tx, ty, tz = pose[0], pose[1], pose[2] - h
+    r0 = False
+    r1 = False
+    for j in range(2):
+        arm = -a_i if j == 0 else a_ii
+        ax, ay, az = tx + arm * mx, ty + arm * my, tz
+        dx = ax - (0.0 if j == 0 else l0)
+        dy = ay
+        rho = np.hypot(dx, dy)
+        t1 = np.arctan2(dy, dx)
+        w = 0.0 if j == 0 else w_ii
+        r = rho - l1 - w
+        v = az - a1
+        c = (r * r + v * v - l2 * l2 - l3 * l3) / (2 * l2 * l3)
+        ok = np.isfinite(c) and abs(c) < 1.0 - 1e-12 and rho > 1e-12
+        if j == 0:
+            r0 = ok
+        else:
+            r1 = ok
+        if ok:
+            big_d = np.arccos(c)
+            t2 = np.arctan2(v, r) + np.arctan2(l3 * np.sin(big_d), l2 + l3 * np.cos(big_d))
+            theta[j, 0] = t1
+            theta[j, 1] = t2
+            theta[j, 2] = t2 - big_d
+            theta[j, 3] = _smg_wrap(phi - t1 + (0.0 if j == 0 else np.pi))
+        else:
+            for i in range(4):
+                theta[j, i] = np.nan
+    return r0, r1
+
+
+@jit
+def _pi_joint_limb(kart, mem, psi, link, grounded, length, dv, buf, work, out):
+    """One Π-joint in the limb frame at short-side angle ψ (rad) and link angle θ (rad).
+
+    kart (M, 12, 12) articulated members in the joint frame; mem (M, 3) rows [ℓ s/2, b, active];
+    grounded: only body 2's 6×6 (body 1 held), referred to c2; length: the member length L (m)
+    by which to scale kart given at unit length (`model.members.properties.length_scaling`:
+    K(L) = D K(1) D, d = L^-1/2 for rotations and the axial displacement, L^-3/2 for the two
+    transverse ones), NaN when kart is at its length.  out (n, n), n = 6 or 12; dv (12,), buf,
+    work (12, 12) scratch.  Joint frame → limb frame: R = [d, n × d, n] = [[c, s, 0], [0, 0, 1], [s, −c, 0]]."""
+    n = 6 if grounded else 12
+    off = 6 if grounded else 0
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = 0.0
+    cq, sq = np.cos(psi), np.sin(psi)
+    ne = n // 6
+    scaled = length == length
+    if scaled:
+        r_, t_ = length ** -0.5, length ** -1.5
+        for i in range(12):
+            dv[i] = t_ if i % 6 == 4 or i % 6 == 5 else r_
+    for m in range(kart.shape[0]):
+        if mem[m, 2] == 0.0:
+            continue
+        if scaled:
+            for i in range(off, 12):
+                for j in range(off, 12):
+                    buf[i, j] = (dv[i] * dv[j]) * kart[m, i, j]
+            km = buf
+        else:
+            km = kart[m]
+        r0, r1, r2 = mem[m, 0] * cq, mem[m, 0] * sq, mem[m, 1]
+        # K T into work: each θ column gains r × its δ column (3.10)
+        for i in range(n):
+            ki = km[off + i]
+            for e in range(ne):
+                b = 6 * e
+                y0, y1, y2 = ki[off + b + 3], ki[off + b + 4], ki[off + b + 5]
+                work[i, b] = ki[off + b] + r1 * y2 - r2 * y1
+                work[i, b + 1] = ki[off + b + 1] + r2 * y0 - r0 * y2
+                work[i, b + 2] = ki[off + b + 2] + r0 * y1 - r1 * y0
+                work[i, b + 3] = y0
+                work[i, b + 4] = y1
+                work[i, b + 5] = y2
+        # out += Tᵀ (K T): each θ row gains r × its δ row
+        for e in range(ne):
+            b = 6 * e
+            for j in range(n):
+                z0, z1, z2 = work[b + 3, j], work[b + 4, j], work[b + 5, j]
+                out[b, j] += work[b, j] + r1 * z2 - r2 * z1
+                out[b + 1, j] += work[b + 1, j] + r2 * z0 - r0 * z2
+                out[b + 2, j] += work[b + 2, j] + r0 * z1 - r1 * z0
+                out[b + 3, j] += z0
+                out[b + 4, j] += z1
+                out[b + 5, j] += z2
+    c, s = np.cos(link), np.sin(link)
+    for b in range(n // 3):  # rows: D K
+        i = 3 * b
+        for j in range(n):
+            v0, v1, v2 = out[i, j], out[i + 1, j], out[i + 2, j]
+            out[i, j] = c * v0 + s * v1
+            out[i + 1, j] = v2
+            out[i + 2, j] = s * v0 - c * v1
+    for b in range(n // 3):  # columns: (D K) Dᵀ
+        j = 3 * b
+        for i in range(n):
+            v0, v1, v2 = out[i, j], out[i, j + 1], out[i, j + 2]
+            out[i, j] = c * v0 + s * v1
+            out[i, j + 1] = v2
+            out[i, j + 2] = s * v0 - c * v1
+
+
+@jit
+def _rotate_z(k, n, c, s):
+    """k (n, n), n = 6 or 12, in place: ``R k Rᵀ`` per 3-block with R = R_z (cos c, sin s): limb → F0."""
+    for b in range(n // 3):
+        i = 3 * b
+        for j in range(n):
+            v0, v1 = k[i, j], k[i + 1, j]
+            k[i, j] = c * v0 - s * v1
+            k[i + 1, j] = s * v0 + c * v1
+    for b in range(n // 3):
+        j = 3 * b
+        for i in range(n):
+            v0, v1 = k[i, j], k[i, j + 1]
+            k[i, j] = c * v0 - s * v1
+            k[i, j + 1] = s * v0 + c * v1
+
+
+@jit
+def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, half_d, poses, lam_out, code_out):
+    """The lowest nlow ω² (rad²/s²) of the SMG's 20-coordinate pencil (4.12), (4.49)–(4.52) for nd
+    designs × npose poses (:mod:`model.smg.dynamics`; here ordered EB_I, γ_I, EB_II, γ_II, MP).
+
+    geo, kart_p, mem_p, kart_d, mem_d, lengths as :func:`model.kernels.smg.smg_stiffness_batch`;
+    smass (nd, 21) per bracket EB, WB and the platform MP: mass (kg), COM (3,) (m) and principal
+    inertias (3,) (kg·m²) in the body's frame (`model.smg.batch.BodyArrays`); half_p (nd, Mp),
+    half_d (nd, Md) the mass lumped at each moving end of each proximal / distal member (kg, 0:
+    massless members); poses (1 or nd, npose, 4).  Writes lam_out (nd, npose, nlow) ascending (NaN
+    unless ok) and code_out (nd, npose): 0 ok, then the codes of `model.kernels.smg` (1 design,
+    2/3 unreachable, 4..7 flattened), 9 M not positive definite."""
+    nd = geo.shape[0]
+    npose = poses.shape[1]
+    nlow = lam_out.shape[2]
+    shared = poses.shape[0] == 1
+    n = 20
+    work = np.empty((12, 12))
+    kp = np.empty((6, 6))
+    kd = np.empty((12, 12))
+    buf = np.empty((12, 12))
+    dvec = np.empty(12)
+    kk = np.empty((n, n))
+    mm = np.empty((n, n))
+    mw = np.empty((6, 6))
+    kb = np.empty((6, 6))
+    gm = np.empty((6, 7))
+    rot = np.empty((3, 3))
+    low = np.empty((n, n))
+    y = np.empty((n, n))
+    aa = np.empty((n, n))
+    dv = np.empty(n)
+    ev = np.empty(n)
+    vv = np.empty(n)
+    wv = np.empty(n)
+    th = np.empty((2, 4))
+    for d in range(nd):
+        g = geo[d]
+        q = smass[d]
+        for ip in range(npose):
+            pose = poses[0 if shared else d, ip]
+            lam = lam_out[d, ip]
+            reach0, reach1 = _smg_ik(g, pose, th)
+            code = 0 if g[13] != 0.0 else 1
+            if code == 0 and not reach0:
+                code = 2
+            if code == 0 and not reach1:
+                code = 3
+            for j in range(2):
+                for k in range(2):
+                    sh = th[j, 1 + k] - g[9 + 2 * j + k] - np.pi / 2
+                    if code == 0 and abs(np.cos(sh)) < FLATTENED_TOL:
+                        code = 4 + 2 * j + k
+            if code == 0:
+                for i in range(n):
+                    for jj in range(n):
+                        kk[i, jj] = 0.0
+                        mm[i, jj] = 0.0
+                l0, l1, a1, l2, l3 = g[0], g[1], g[2], g[3], g[4]
+                px, py, pz = pose[0], pose[1], pose[2]
+                for j in range(2):
+                    o = 7 * j
+                    t1, t2, t3 = th[j, 0], th[j, 1], th[j, 2]
+                    dk = 0 if kart_p.shape[0] == 1 else d
+                    _pi_joint_limb(kart_p[dk], mem_p[d], t2 - g[9 + 2 * j], t2, True, lengths[d, 0], dvec, buf, work,
+                                   kp)
+                    _pi_joint_limb(kart_d[dk], mem_d[d], t3 - g[10 + 2 * j], t3, False, lengths[d, 1], dvec, buf,
+                                   work, kd)
+                    c1, s1 = np.cos(t1), np.sin(t1)
+                    _rotate_z(kp, 6, c1, s1)
+                    _rotate_z(kd, 12, c1, s1)
+                    w = 0.0 if j == 0 else g[5]
+                    bx = 0.0 if j == 0 else l0
+                    rad3 = l1 + l2 * np.cos(t2) + l3 * np.cos(t3)  # O_J3 in F0
+                    o3x, o3y, o3z = bx + rad3 * c1, rad3 * s1, a1 + l2 * np.sin(t2) + l3 * np.sin(t3)
+                    # G (6, 7): [u_MP at P; γ] → the WB's SAD at O_J3: transfer(P, O_J3) and the screw
+                    # s = [e_z; e_z × (O_J3 − A_J)] = [e_z; −w n_J]
+                    for i in range(6):
+                        for jj in range(7):
+                            gm[i, jj] = 1.0 if i == jj else 0.0
+                    rx, ry, rz = o3x - px, o3y - py, o3z - pz  # δ_O3 = δ_P + θ × r = δ_P − [r]× θ
+                    gm[3, 1], gm[3, 2] = rz, -ry
+                    gm[4, 0], gm[4, 2] = -rz, rx
+                    gm[5, 0], gm[5, 1] = ry, -rx
+                    gm[2, 6] = 1.0
+                    gm[3, 6], gm[4, 6], gm[5, 6] = w * s1, -w * c1, 0.0
+                    for i in range(6):  # EB: the proximal spring and the distal joint's EB block
+                        for jj in range(6):
+                            kk[o + i, o + jj] = kp[i, jj] + kd[i, jj]
+                    for i in range(6):  # EB–(MP, γ): kd[EB, WB] G
+                        for jj in range(7):
+                            acc = 0.0
+                            for t_ in range(6):
+                                acc += kd[i, 6 + t_] * gm[t_, jj]
+                            col = 14 + jj if jj < 6 else o + 6
+                            kk[o + i, col] += acc
+                            kk[col, o + i] += acc
+                    for i in range(6):
+                        for jj in range(6):
+                            kb[i, jj] = kd[6 + i, 6 + jj]
+                    for i in range(7):  # (MP, γ) block: Gᵀ kd[WB, WB] G
+                        ri = 14 + i if i < 6 else o + 6
+                        for jj in range(7):
+                            cj = 14 + jj if jj < 6 else o + 6
+                            acc = 0.0
+                            for a_ in range(6):
+                                gi = gm[a_, i]
+                                if gi == 0.0:
+                                    continue
+                                s = 0.0
+                                for b_ in range(6):
+                                    s += kb[a_, b_] * gm[b_, jj]
+                                acc += gi * s
+                            kk[ri, cj] += acc
+                    # inertias: the limb frame (u_J, n_J, e_z)
+                    rot[0, 0], rot[1, 0], rot[2, 0] = c1, s1, 0.0
+                    rot[0, 1], rot[1, 1], rot[2, 1] = -s1, c1, 0.0
+                    rot[0, 2], rot[1, 2], rot[2, 2] = 0.0, 0.0, 1.0
+                    for body in range(2):  # EB (at O_J2, coordinates o..o+6), WB (at O_J3, into mw)
+                        b7 = 7 * body
+                        cx = rot[0, 0] * q[b7 + 1] + rot[0, 1] * q[b7 + 2]
+                        cy = rot[1, 0] * q[b7 + 1] + rot[1, 1] * q[b7 + 2]
+                        cz = q[b7 + 3]
+                        if body == 0:
+                            _add_inertia(mm, o, q[b7], cx, cy, cz, rot, q[b7 + 4], q[b7 + 5], q[b7 + 6])
+                        else:
+                            for i in range(6):
+                                for jj in range(6):
+                                    mw[i, jj] = 0.0
+                            _add_inertia(mw, 0, q[b7], cx, cy, cz, rot, q[b7 + 4], q[b7 + 5], q[b7 + 6])
+                    for kind in range(2):  # lumped members: half at each moving end's hinge point
+                        half = half_p[d] if kind == 0 else half_d[d]
+                        mem = mem_p[d] if kind == 0 else mem_d[d]
+                        al = g[9 + 2 * j + kind]
+                        ca, sa = np.cos(al), np.sin(al)
+                        for mi in range(half.shape[0]):
+                            hm = half[mi]
+                            if hm == 0.0:
+                                continue
+                            ls, b = mem[mi, 0], mem[mi, 1]
+                            # ℓ s/2 (cos α u + sin α e_z) + b n
+                            fx = ls * ca * c1 - b * s1
+                            fy = ls * ca * s1 + b * c1
+                            fz = ls * sa
+                            _add_inertia(mm, o, hm, fx, fy, fz, rot, 0.0, 0.0, 0.0)
+                            if kind == 1:
+                                _add_inertia(mw, 0, hm, fx, fy, fz, rot, 0.0, 0.0, 0.0)
+                    for i in range(7):  # (MP, γ) block of M: Gᵀ M_WB G
+                        ri = 14 + i if i < 6 else o + 6
+                        for jj in range(7):
+                            cj = 14 + jj if jj < 6 else o + 6
+                            acc = 0.0
+                            for a_ in range(6):
+                                gi = gm[a_, i]
+                                if gi == 0.0:
+                                    continue
+                                s = 0.0
+                                for b_ in range(6):
+                                    s += mw[a_, b_] * gm[b_, jj]
+                                acc += gi * s
+                            mm[ri, cj] += acc
+                cphi, sphi = np.cos(pose[3]), np.sin(pose[3])
+                rot[0, 0], rot[1, 0], rot[2, 0] = cphi, sphi, 0.0
+                rot[0, 1], rot[1, 1], rot[2, 1] = -sphi, cphi, 0.0
+                rot[0, 2], rot[1, 2], rot[2, 2] = 0.0, 0.0, 1.0
+                cx = cphi * q[15] - sphi * q[16]
+                cy = sphi * q[15] + cphi * q[16]
+                _add_inertia(mm, 14, q[14], cx, cy, q[17], rot, q[18], q[19], q[20])
+                if not _lowest(kk, mm, n, False, nlow, low, y, aa, dv, ev, vv, wv, lam):
+                    code = 9
+            if code != 0:
+                for i in range(nlow):
+                    lam[i] = np.nan
+            code_out[d, ip] = code
