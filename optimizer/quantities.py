@@ -95,9 +95,10 @@ def _delta_stiffness(batch, cycle=None):
 
 
 def _delta_frequencies(batch, cycle=None):
+    """The lowest natural frequency only (the compiled n-lowest path)."""
     from model.delta import delta_frequencies
 
-    return delta_frequencies(batch, cycle=cycle)
+    return delta_frequencies(batch, cycle=cycle, n=1)
 
 
 def _family(designs):
