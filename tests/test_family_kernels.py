@@ -7,6 +7,7 @@ import copy
 import dataclasses
 
 import numpy as np
+from kernel_compare import both_paths, scaled_error
 
 from model import DesignBatch, cycle_poses, evaluate_stiffness, preset
 from model.delta import DeltaDesign, delta_preset, delta_stiffness
@@ -14,25 +15,6 @@ from model.delta.analysis import as_delta_batch, delta_cycle_poses
 from model.stiffness_indices import stiffness_indices
 
 TOL = 1e-12
-
-
-def _both(monkeypatch, fn):
-    """fn() with the kernels, then with the NumPy reference."""
-    monkeypatch.setenv("SMG_KERNELS", "numba")
-    fast = fn()
-    monkeypatch.setenv("SMG_KERNELS", "numpy")
-    ref = fn()
-    monkeypatch.setenv("SMG_KERNELS", "numba")
-    return fast, ref
-
-
-def _scaled(a, b):
-    """max |a − b| / max |b| over b's finite entries; NaN must coincide."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    assert np.array_equal(np.isnan(a), np.isnan(b))
-    ok = ~np.isnan(b)
-    top = np.max(np.abs(b[ok]), initial=0.0)
-    return float(np.max(np.abs(a[ok] - b[ok]), initial=0.0) / (top if top > 0 else 1.0))
 
 
 def _index_errors(fast, ref):
@@ -58,11 +40,11 @@ def _index_errors(fast, ref):
 def _same(fast, ref, angles=("theta",)):
     assert np.array_equal(fast.ok, ref.ok)
     assert fast.reason.tolist() == ref.reason.tolist()
-    assert _scaled(fast.K, ref.K) < TOL
+    assert scaled_error(fast.K, ref.K) < TOL
     errs = _index_errors(fast, ref)
     assert max(errs.values()) < TOL, errs
     for name in angles:
-        assert _scaled(getattr(fast, name), getattr(ref, name)) < TOL, name
+        assert scaled_error(getattr(fast, name), getattr(ref, name)) < TOL, name
     assert np.array_equal(fast.poses, ref.poses)
 
 
@@ -84,12 +66,12 @@ def test_smg_random_designs_and_poses(monkeypatch):
     batch = DesignBatch.from_thesis_vectors(x, preset())
     poses = batch.reference_pose[:, None, :] + rng.normal(0, 0.05, (60, 6, 4)) * [1, 1, 1, 3]
     poses[:, 0] += [0.0, 0.0, 1.5, 0.0]  # out of reach
-    fast, ref = _both(monkeypatch, lambda: evaluate_stiffness(batch, poses))
+    fast, ref = both_paths(monkeypatch, lambda: evaluate_stiffness(batch, poses))
     _same(fast, ref, SMG_ANGLES)
     assert 0.3 < ref.ok.mean() < 0.95
     assert {"pose unreachable by limb I"} <= set(ref.reason.ravel())
     assert any("must be > 0" in r for r in ref.reason.ravel())
-    fast, ref = _both(monkeypatch, lambda: evaluate_stiffness(batch, cycle=24))  # interpolated reference
+    fast, ref = both_paths(monkeypatch, lambda: evaluate_stiffness(batch, cycle=24))  # interpolated reference
     _same(fast, ref, SMG_ANGLES)
 
 
@@ -97,10 +79,10 @@ def test_smg_one_design_its_cycle_and_one_pose(monkeypatch):
     """The reference design (every member at its length, no shared unit construction) along its
     cycle and at one pose (the single design-pose path)."""
     one = DesignBatch.from_designs(preset())
-    fast, ref = _both(monkeypatch, lambda: evaluate_stiffness(one, cycle=40))
+    fast, ref = both_paths(monkeypatch, lambda: evaluate_stiffness(one, cycle=40))
     _same(fast, ref, SMG_ANGLES)
     for poses in (None, one.reference_pose, cycle_poses(one.reference_pose[0], 2.0, 5)):
-        fast, ref = _both(monkeypatch, lambda p=poses: evaluate_stiffness(one, p))
+        fast, ref = both_paths(monkeypatch, lambda p=poses: evaluate_stiffness(one, p))
         _same(fast, ref, SMG_ANGLES)
         assert ref.ok.all()
 
@@ -120,7 +102,7 @@ def test_smg_flattened_pi_joints(monkeypatch):
         d[joint]["short_side_angle_deg"] = float(np.degrees(angle - np.pi))
         designs.append(type(base).model_validate(d))
     batch = DesignBatch.from_designs([base, *designs])
-    fast, ref = _both(monkeypatch, lambda: evaluate_stiffness(batch, poses))
+    fast, ref = both_paths(monkeypatch, lambda: evaluate_stiffness(batch, poses))
     _same(fast, ref, SMG_ANGLES)
     reasons = set(ref.reason.ravel())
     assert {"distal Π-joint of limb I flattened", "proximal Π-joint of limb II flattened",
@@ -143,7 +125,7 @@ def test_stiffness_indices_kernel(monkeypatch):
     sym[:, :3, 3:] = 1e-9 * rng.normal(size=(100, 3, 3))
     sym[:, 3:, :3] = np.swapaxes(sym[:, :3, 3:], -1, -2)
     k = np.concatenate([k, sym, np.full((2, 6, 6), np.nan)]).reshape(2, 251, 6, 6)
-    fast, ref = _both(monkeypatch, lambda: stiffness_indices(k))
+    fast, ref = both_paths(monkeypatch, lambda: stiffness_indices(k))
 
     class R:  # the result-like pair for _index_errors
         def __init__(self, i):
@@ -179,16 +161,16 @@ def test_delta_random_designs_poses_and_compliant_actuators(monkeypatch):
     ref_pose = batch.reference_pose
     poses = ref_pose[:, None, :] + rng.normal(0, 0.12, (30, 8, 3))
     poses[:, 0] = [0.0, 0.0, -3.0]  # out of reach
-    fast, ref = _both(monkeypatch, lambda: delta_stiffness(batch, poses))
+    fast, ref = both_paths(monkeypatch, lambda: delta_stiffness(batch, poses))
     _same(fast, ref)
     assert np.array_equal(fast.idle, ref.idle)
     assert 0.3 < ref.ok.mean() < 1.0 and not ref.ok[:, 0].any()
     shared = delta_cycle_poses(ref_pose[0], 12)
-    fast, ref = _both(monkeypatch, lambda: delta_stiffness(batch, shared))
+    fast, ref = both_paths(monkeypatch, lambda: delta_stiffness(batch, shared))
     _same(fast, ref)
     one = as_delta_batch(delta_preset())
     for p in (None, ref_pose[:1], delta_cycle_poses(ref_pose[0], 30)):
-        fast, ref = _both(monkeypatch, lambda p=p: delta_stiffness(one, p))
+        fast, ref = both_paths(monkeypatch, lambda p=p: delta_stiffness(one, p))
         _same(fast, ref)
         assert ref.ok.all()
 
@@ -198,7 +180,7 @@ def test_delta_compliant_actuator_lowers_the_stiffness(monkeypatch):
     d = delta_preset().to_interchange()
     d["actuator"]["stiffness"] = 3e3
     soft = as_delta_batch(DeltaDesign.model_validate(d))
-    fast, ref = _both(monkeypatch, lambda: delta_stiffness(soft))
+    fast, ref = both_paths(monkeypatch, lambda: delta_stiffness(soft))
     _same(fast, ref)
     rigid = delta_stiffness(as_delta_batch(delta_preset()))
     assert fast.lambda_min_k22[0, 0] < 0.9 * rigid.lambda_min_k22[0, 0]
@@ -216,7 +198,7 @@ def test_delta_mechanism_and_unheld_platform(monkeypatch):
                                                               0.0]))
     bad = dataclasses.replace(b, arm=arm, geometry=g)
     poses = delta_cycle_poses(b.reference_pose[0], 4)
-    fast, ref = _both(monkeypatch, lambda: delta_stiffness(bad, poses))
+    fast, ref = both_paths(monkeypatch, lambda: delta_stiffness(bad, poses))
     _same(fast, ref)
     assert ref.ok[0].all() and not ref.ok[1:].any()
     assert all("not held by any spring" in r for r in ref.reason[1])

@@ -9,6 +9,7 @@ import copy
 
 import numpy as np
 import pytest
+from kernel_compare import both_paths
 
 from model import DesignBatch, cycle_poses, evaluate_stiffness, preset
 from model.delta import DeltaDesign, delta_frequencies, delta_preset
@@ -20,16 +21,6 @@ from model.smg.design import SMGDesign
 from model.smg.dynamics import natural_frequencies
 
 TOL = 1e-9
-
-
-def _both(monkeypatch, fn):
-    """fn() with the kernels, then with the NumPy reference."""
-    monkeypatch.setenv("SMG_KERNELS", "numba")
-    fast = fn()
-    monkeypatch.setenv("SMG_KERNELS", "numpy")
-    ref = fn()
-    monkeypatch.setenv("SMG_KERNELS", "numba")
-    return fast, ref
 
 
 def _relative(a, b):
@@ -79,19 +70,19 @@ def test_delta_random_designs_poses_and_compliant_actuators(monkeypatch, lumped)
     poses = batch.reference_pose[:, None, :] + rng.normal(0, 0.12, (24, 6, 3))
     poses[:, 0] = [0.0, 0.0, -3.0]  # out of reach
     for n in (1, 6, 24):
-        fast, ref = _both(monkeypatch, lambda n=n: (delta_frequencies(batch, poses, lumped=lumped, n=n),
+        fast, ref = both_paths(monkeypatch, lambda n=n: (delta_frequencies(batch, poses, lumped=lumped, n=n),
                                                     delta_frequencies(batch, poses, lumped=lumped)))
         _same(fast[0], ref[1], n)
         _same(fast[0], fast[1], n)  # the kernels' n lowest = the first n of the default (full) path
     assert 0.3 < ref[1].ok.mean() < 1.0 and not ref[1].ok[:, 0].any()
     assert {"pose out of reach (an upper arm and its bars cannot close the loop)"} <= set(ref[1].reason.ravel())
     shared = delta_cycle_poses(batch.reference_pose[0], 9)
-    fast, ref = _both(monkeypatch, lambda: delta_frequencies(batch, shared, lumped=lumped, n=6))
+    fast, ref = both_paths(monkeypatch, lambda: delta_frequencies(batch, shared, lumped=lumped, n=6))
     _same(fast, delta_frequencies(batch, shared, lumped=lumped), 6)
     _same(ref, delta_frequencies(batch, shared, lumped=lumped), 6)
     one = as_delta_batch(delta_preset())
     for p in (None, delta_cycle_poses(one.reference_pose[0], 20)):
-        fast, ref = _both(monkeypatch, lambda p=p: delta_frequencies(one, p, lumped=lumped))
+        fast, ref = both_paths(monkeypatch, lambda p=p: delta_frequencies(one, p, lumped=lumped))
         _same(delta_frequencies(one, p, lumped=lumped, n=6), ref, 6)
         assert ref.ok.all()
 
@@ -103,7 +94,7 @@ def test_delta_point_mass_elbows_give_infinite_frequencies(monkeypatch):
     d["bodies"]["elbow"]["inertia_diag"] = [0.0, 0.0, 0.0]
     b = as_delta_batch(DeltaDesign.model_validate(d))
     poses = delta_cycle_poses(b.reference_pose[0], 5)
-    fast, ref = _both(monkeypatch, lambda: delta_frequencies(b, poses, n=24))
+    fast, ref = both_paths(monkeypatch, lambda: delta_frequencies(b, poses, n=24))
     _same(fast, ref, 24)
     assert np.isinf(fast.frequencies_hz[..., -9:]).all() and np.isfinite(fast.frequencies_hz[..., :15]).all()
 
@@ -139,7 +130,7 @@ def test_smg_random_designs_and_poses(monkeypatch, lumped):
     poses = batch.reference_pose[:, None, :] + rng.normal(0, 0.05, (30, 5, 4)) * [1, 1, 1, 3]
     poses[:, 0] += [0.0, 0.0, 1.5, 0.0]  # out of reach
     for n in (1, 6, 20):
-        fast, ref = _both(monkeypatch, lambda n=n: (natural_frequencies(batch, poses, lumped=lumped, n=n),
+        fast, ref = both_paths(monkeypatch, lambda n=n: (natural_frequencies(batch, poses, lumped=lumped, n=n),
                                                     natural_frequencies(batch, poses, lumped=lumped)))
         _same(fast[0], ref[1], n)
         _same(fast[0], fast[1], n)
@@ -148,12 +139,12 @@ def test_smg_random_designs_and_poses(monkeypatch, lumped):
     assert {"pose unreachable by limb I"} <= reasons and any("must be > 0" in r for r in reasons)
     designs = DesignBatch.from_designs(_smg_designs())
     shared = cycle_poses(designs.reference_pose[0], 2.0, 7)
-    fast, ref = _both(monkeypatch, lambda: (natural_frequencies(designs, shared, lumped=lumped, n=6),
+    fast, ref = both_paths(monkeypatch, lambda: (natural_frequencies(designs, shared, lumped=lumped, n=6),
                                             natural_frequencies(designs, shared, lumped=lumped)))
     _same(fast[0], ref[1], 6)
     assert ref[1].ok.all()
     one = DesignBatch.from_designs(preset())
-    fast, ref = _both(monkeypatch, lambda: (natural_frequencies(one, n=6, lumped=lumped),
+    fast, ref = both_paths(monkeypatch, lambda: (natural_frequencies(one, n=6, lumped=lumped),
                                             natural_frequencies(one, lumped=lumped)))
     _same(fast[0], ref[1], 6)
 
@@ -168,7 +159,8 @@ def test_smg_flattened_pi_joint_masks(monkeypatch):
     d["name"] = "flat"
     d["distal"]["short_side_angle_deg"] = float(np.degrees(theta[3, 0, 2] - np.pi))
     batch = DesignBatch.from_designs([base, SMGDesign.model_validate(d)])
-    fast, ref = _both(monkeypatch, lambda: (natural_frequencies(batch, poses, n=6), natural_frequencies(batch, poses)))
+    fast, ref = both_paths(monkeypatch,
+                           lambda: (natural_frequencies(batch, poses, n=6), natural_frequencies(batch, poses)))
     _same(fast[0], ref[1], 6)
     assert "distal Π-joint of limb I flattened" in set(ref[1].reason.ravel())
 
