@@ -39,7 +39,7 @@ from .screws import joint_screws
 
 __all__ = ["MemberEnd", "FlexibleMember", "RigidBody", "GroundedSpring", "Structure", "articulate",
            "frequencies_from_eigenvalues", "unheld", "UNHELD_REASON",
-           "describe_mechanism", "GROUND", "IDLE_TOL"]
+           "describe_mechanism", "GROUND", "IDLE_TOL", "beam_axes"]
 
 GROUND = "ground"
 #: eigenvalues of a member's β block below this fraction of its largest are idle freedoms
@@ -78,10 +78,37 @@ class FlexibleMember:
     `mass` (...,) kg (for lumping)."""
 
     name: str
-    k: np.ndarray
+    k: np.ndarray | None
     end_i: MemberEnd
     end_j: MemberEnd
     mass: np.ndarray | float = 0.0
+    #: an Euler–Bernoulli member given by its geometry instead (k None until asked for, see
+    #: :meth:`stiffness`): (a, b, n hint (..., 3), ea, gj, ei_p, ei_n (...)), the 12×12 built
+    #: in the compiled assembly (:func:`model.kernels.condensation.add_beam`)
+    beam: tuple | None = None
+
+    def stiffness(self) -> np.ndarray:
+        """k (..., 12, 12); a `beam` member's built (and kept) on first use."""
+        if self.k is None:
+            from .springs import beam_stiffness
+
+            a, b, hint, ea, gj, ei_p, ei_n = self.beam
+            length, x, z = beam_axes(a, b, hint)
+            self.k = beam_stiffness(length, ea, gj, ei_p, ei_n, x, z)
+        return self.k
+
+
+def beam_axes(a, b, n_hint) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A member a → b (..., 3): its length (...) and unit axes x along it, z its section's n axis
+    along n_hint made ⟂ to x (a fixed direction ⟂ x where n_hint ∥ x) (..., 3)."""
+    d = np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
+    length = np.linalg.norm(d, axis=-1)
+    x = d / length[..., None]
+    z = n_hint - np.sum(n_hint * x, -1, keepdims=True) * x
+    zn = np.linalg.norm(z, axis=-1, keepdims=True)
+    alt = np.cross(x, np.array([0.3, -0.4, 0.866]))
+    z = np.where(zn > 1e-9, z, alt)
+    return length, x, z / np.linalg.norm(z, axis=-1, keepdims=True)
 
 
 @dataclass
@@ -180,13 +207,17 @@ class Structure:
         while each chunk's Hessians are in cache (the full (..., n, n) never built).  Each end plate's
         map is its body's map at the body's reference point (built once per body) and the
         transfer to the plate point, applied in the kernel (3.17)."""
-        from .kernels.condensation import add_member, flat, plate_map, schur_spd
+        from .kernels.condensation import add_member, flat, lock_freedoms, plate_map, schur_spd
 
         asm = Assembly()
         bodies = self._bodies(asm)
-        springs = []  # (k, s_i, s_j, (body, point) of end i, of end j | None)
+        from .kernels.condensation import add_beam
+
+        springs = []  # (k or a beam's geometry, s_i, s_j, (body, point) of end i, of end j | None)
         for mb in self.members:
-            springs.append((np.asarray(mb.k, dtype=float), mb.end_i.screws(), mb.end_j.screws(),
+            k = (tuple(np.asarray(v, dtype=float) for v in mb.beam) if mb.k is None
+                 else np.asarray(mb.k, dtype=float))
+            springs.append((k, mb.end_i.screws(), mb.end_j.screws(),
                             (mb.end_i.body, mb.end_i.point), (mb.end_j.body, mb.end_j.point)))
         for sp in self.springs:
             springs.append((np.asarray(sp.k, dtype=float), None, None, (sp.body, sp.point),
@@ -195,7 +226,10 @@ class Structure:
             self._inertias(asm, bodies, lumped)
         shapes = []
         for k, s_i, s_j, e_i, e_j in springs:
-            shapes.append(k.shape[:-2])
+            if isinstance(k, tuple):
+                shapes += [v.shape[:-1] for v in k[:3]] + [v.shape for v in k[3:]]
+            else:
+                shapes.append(k.shape[:-2])
             shapes += [x.shape[:-2] for x in (s_i, s_j) if x is not None]
             shapes += [np.shape(e[1])[:-1] for e in (e_i, e_j) if e is not None]
         shapes += [np.shape(bodies[b].ref)[:-1] for b in bodies]
@@ -244,6 +278,9 @@ class Structure:
         def member_args(k, s_i, s_j, e_i, e_j):
             s_i = none if s_i is None else flat(s_i, shape, s_i.shape[-2:])
             s_j = none if s_j is None else flat(s_j, shape, s_j.shape[-2:])
+            if isinstance(k, tuple):  # a beam's geometry: its 12×12 built in the kernel
+                geo = [flat(v, shape, (3,)) for v in k[:3]] + [flat(v, shape, ()) for v in k[3:]]
+                return (*geo, s_i, s_j, *end_args(e_i), *end_args(e_j))
             return (flat(pad(k), shape, (12, 12)), s_i, s_j, *end_args(e_i), *end_args(e_j))
 
         stiff = [member_args(*sp) for sp in springs]
@@ -253,10 +290,11 @@ class Structure:
                 t, idx = plate_map(e.terms, off, sizes, shape)
                 inert.append((flat(pad(m6), shape, (12, 12)), none, none, t, flat(origin, shape, (3,)), idx,
                               none, origin, no_idx))
-        locks = [(np.arange(off[g], off[g] + sizes[g]), flat(passive.astype(float), shape, (sizes[g],)))
-                 for g, passive in asm._locks.items()]
+        lock_d = np.array([i for g in asm._locks for i in range(off[g], off[g] + sizes[g])], dtype=np.int64)
+        lock_keep = (np.concatenate([flat(p.astype(float), shape, (sizes[g],)) for g, p in asm._locks.items()], -1)
+                     if lock_d.size else np.zeros((nb, 0)))
         n_mem = len(self.members)
-        idle = np.zeros((nb, n_mem), dtype=np.int64)
+        idle = np.zeros((n_mem, nb), dtype=np.int64)
         scratch = np.zeros(nb, dtype=np.int64)
         if keep is not None:
             keep = np.asarray(asm.indices(keep) if isinstance(keep, str) else keep, dtype=np.int64)
@@ -268,23 +306,15 @@ class Structure:
             h = np.empty((nb, n, n))
         m = np.empty((nb, n, n)) if mass else None
 
-        def part(a, sl):
-            return a[sl] if a.ndim >= 2 and a.shape[0] == nb else a
-
         for start in range(0, nb, _CHUNK):  # a chunk of items through every spring: its Hessians stay in cache
             sl = slice(start, min(start + _CHUNK, nb))
             hc = h[: sl.stop - sl.start] if keep is not None else h[sl]
             hc[...] = 0.0
-            for i, args in enumerate(stiff):
-                out_idle = np.zeros(sl.stop - sl.start, dtype=np.int64) if i < n_mem else scratch[sl]
-                add_member(hc, *(part(a, sl) for a in args), IDLE_TOL, out_idle)
-                if i < n_mem:
-                    idle[sl, i] = out_idle
-            for d, passive in locks:  # as Assembly.apply_locks
-                kp = passive[sl]
-                hc[:, d, :] *= kp[:, :, None]
-                hc[:, :, d] *= kp[:, None, :]
-                hc[:, d, d] += 1.0 - kp
+            for i, args in enumerate(stiff):  # the kernels read the chunk's items from start on
+                (add_beam if len(args) == 15 else add_member)(hc, start, *args, IDLE_TOL,
+                                                              idle[i] if i < n_mem else scratch)
+            if lock_d.size:  # as Assembly.apply_locks
+                lock_freedoms(hc, lock_d, lock_keep[sl])
             if keep is not None:
                 if cond.size:
                     schur_spd(hc, keep, cond, out[sl], bad[sl])
@@ -294,8 +324,8 @@ class Structure:
                 mc = m[sl]
                 mc[...] = 0.0
                 for args in inert:
-                    add_member(mc, *(part(a, sl) for a in args), IDLE_TOL, scratch[sl])
-        idle = idle.reshape(shape + (n_mem,))
+                    add_member(mc, start, *args, IDLE_TOL, scratch)
+        idle = np.ascontiguousarray(idle.T).reshape(shape + (n_mem,))
         m = None if m is None else m.reshape(shape + (n, n))
         if keep is not None:
             return asm, out.reshape(shape + (keep.size, keep.size)), m, idle
@@ -392,7 +422,7 @@ def frequencies_from_eigenvalues(lam) -> np.ndarray:
 def articulate(m: FlexibleMember) -> tuple[np.ndarray, np.ndarray]:
     """A member's 12×12 between its end plates fixed to the bodies, its end joints' freedoms
     condensed within it (idle ones left out, see the module doc): (k (..., 12, 12), idle (...))."""
-    k = np.asarray(m.k, dtype=float)
+    k = np.asarray(m.stiffness(), dtype=float)
     s_i, s_j = m.end_i.screws(), m.end_j.screws()
     ni, nj = s_i.shape[-1], s_j.shape[-1]
     shape = np.broadcast_shapes(k.shape[:-2], s_i.shape[:-2], s_j.shape[:-2])

@@ -166,6 +166,33 @@ def test_a_ball_jointed_bar_compiled_is_its_axial_spring():
     assert idle.tolist() == [1] and np.max(np.abs(h - exact)) < 1e-12 * np.max(np.abs(exact))
 
 
+@pytest.mark.parametrize("hint", ["oblique", "along the member"])
+def test_a_member_built_in_the_kernel_is_the_reference_beam(hint):
+    """A member given by its geometry (its 12×12 built inside the compiled assembly) against the
+    same member's NumPy 12×12 (:func:`model.springs.beam_stiffness`): the Hessian over two free
+    bodies, clamped ends and hinged ones, over a batch; the section's n hint oblique or along the
+    member (the fixed fallback direction)."""
+    from model.structure import FlexibleMember, MemberEnd, RigidBody, Structure
+
+    rng = np.random.default_rng(23)
+    a = rng.normal(size=(5, 3)) * 0.3
+    b = a + rng.normal(size=(5, 3)) * 0.5
+    n = rng.normal(size=(5, 3)) if hint == "oblique" else 2.0 * (b - a)
+    props = (rng.uniform(1e6, 3e6, 5), rng.uniform(20, 60, 5), rng.uniform(100, 200, 5), rng.uniform(50, 300, 5))
+    ref_a, ref_b = a + 0.05, b - 0.02  # the bodies' reference points, off the member's ends
+    axis = rng.normal(size=(5, 3))
+    axis /= np.linalg.norm(axis, axis=-1, keepdims=True)
+    for kinds in (("rigid", "rigid"), ("R", "S")):
+        ends = [MemberEnd("one", a, kinds[0], axis if kinds[0] == "R" else None), MemberEnd("two", b, kinds[1])]
+        geo = FlexibleMember("bar", None, *ends, beam=(a, b, n) + props)
+        bodies = [RigidBody("one", ref_a), RigidBody("two", ref_b)]
+        _, h, _, idle = Structure(bodies, [geo]).compiled_forms()
+        k = FlexibleMember("bar", None, *ends, beam=(a, b, n) + props).stiffness()
+        _, h_ref, _, idle_ref = Structure(bodies, [FlexibleMember("bar", k, *ends)]).compiled_forms()
+        assert np.array_equal(idle, idle_ref)
+        assert _scaled(h, h_ref) < 1e-12
+
+
 def test_a_flattened_pi_joint_is_refused_the_same_way(monkeypatch):
     """An SMG posture with a flattened Π-joint: the same reason with or without kernels."""
     robot = compile_robot(as_description(any_preset("reference")))

@@ -6,6 +6,11 @@ same algorithm as its NumPy reference in :mod:`model.structure` and :mod:`model.
   end plates' maps ``u_plate = T x`` (3.17) and added to the Hessian ``Σ Tᵀ K T`` (3.21–3.24);
   each map is ``T = W(r) M``: the body's map M at its reference point (the identity for a free
   body) and the SAD transfer W to the plate, applied by cross products;
+* :func:`add_beam`: the same for an Euler–Bernoulli member given by its geometry (end points,
+  section axis, EA, GJ, EI), its 12×12 in F0 (3.12)–(3.14) written by blocks into the kernel's
+  work array (never stored per item);
+* :func:`lock_freedoms`: the locked freedoms decoupled with a unit diagonal
+  (:meth:`model.assembly.Assembly.apply_locks`);
 * :func:`schur_spd`: the Schur complement ``K_kk − K_kc K_cc⁻¹ K_ck`` (3.26) by elimination
   without pivoting with the reference's singularity test (:func:`model.assembly._solve_spd`);
 * :func:`least_eigenvalue_below`: :func:`model.structure.unheld`'s test by Cholesky.
@@ -25,16 +30,204 @@ Shapes: B items (designs × poses flattened), n coordinates.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from ._jit import jit
 
-__all__ = ["add_member", "schur_spd"]
+#: helpers compiled into their callers (NumPy arrays passed to a separate function cost their
+#: reference counting per call, per item)
+_inline = numba.njit(inline="always")
+
+__all__ = ["add_member", "add_beam", "lock_freedoms", "schur_spd"]
+
+
+@_inline
+def _articulate_add(h, hb, kk, ks, bb, kt, ot, gidx, s_i, s_j, m_i, r_i, m_j, r_j, ni, nj, ci, cj, eye_i, eye_j,
+                    idle_tol, idle_out, b):
+    """:func:`add_member`'s work on item b of the inputs (h's item hb), its member's 12×12 in
+    kk (12, 12) (overwritten); ks, bb, kt, ot, gidx its scratch and the coordinates' indices."""
+    nb = ni + nj
+    c = ci + cj
+    live = 0
+    if nb:
+        # (K S)ᵀ, S = diag(S_i, S_j); the sums' index outermost, so that the twelve
+        # independent sums proceed together (the order of each sum as a dot product's)
+        # (a term whose screw component is zero adds exactly zero and is skipped: a ball's or a
+        # hinge's screws are mostly zeros; the first term is always taken, so a NaN still spreads)
+        for q in range(ni):
+            for r in range(12):
+                ks[q, r] = s_i[b, 0, q] * kk[0, r]
+            for t in range(1, 6):
+                x = s_i[b, t, q]
+                if x != 0.0:
+                    for r in range(12):
+                        ks[q, r] += x * kk[t, r]
+        for q in range(nj):
+            for r in range(12):
+                ks[ni + q, r] = s_j[b, 0, q] * kk[6, r]
+            for t in range(1, 6):
+                x = s_j[b, t, q]
+                if x != 0.0:
+                    for r in range(12):
+                        ks[ni + q, r] += x * kk[6 + t, r]
+        for q in range(ni):  # Sᵀ K S
+            for r in range(nb):
+                bb[r, q] = ks[r, 0] * s_i[b, 0, q]
+            for t in range(1, 6):
+                x = s_i[b, t, q]
+                if x != 0.0:
+                    for r in range(nb):
+                        bb[r, q] += ks[r, t] * x
+        for q in range(nj):
+            for r in range(nb):
+                bb[r, ni + q] = ks[r, 6] * s_j[b, 0, q]
+            for t in range(1, 6):
+                x = s_j[b, t, q]
+                if x != 0.0:
+                    for r in range(nb):
+                        bb[r, ni + q] += ks[r, 6 + t] * x
+        for r in range(nb):
+            for q in range(r):
+                x = 0.5 * (bb[r, q] + bb[q, r])
+                bb[r, q] = x
+                bb[q, r] = x
+        top = 0.0
+        for r in range(nb):
+            top = max(top, abs(bb[r, r]))
+        scale = top if top > 0 else 1.0
+        for p in range(nb):  # symmetric pivoting: the largest remaining diagonal first
+            pp = p
+            best = bb[p, p]
+            for r in range(p + 1, nb):
+                if bb[r, r] > best:
+                    pp = r
+                    best = bb[r, r]
+            if not best > idle_tol * scale:
+                break
+            if pp != p:  # swap β p and pp
+                for q in range(nb):
+                    x = bb[p, q]
+                    bb[p, q] = bb[pp, q]
+                    bb[pp, q] = x
+                for q in range(nb):
+                    x = bb[q, p]
+                    bb[q, p] = bb[q, pp]
+                    bb[q, pp] = x
+                for t in range(12):
+                    x = ks[p, t]
+                    ks[p, t] = ks[pp, t]
+                    ks[pp, t] = x
+            live += 1
+            inv = 1.0 / best
+            for r in range(p + 1, nb):
+                f = bb[r, p] * inv
+                for q in range(p + 1, nb):
+                    bb[r, q] -= f * bb[p, q]
+                for t in range(12):
+                    ks[r, t] -= f * ks[p, t]
+            for t in range(12):  # K −= (K S)_p (K S)_pᵀ / pivot, upper triangle
+                g = ks[p, t] * inv
+                for u in range(t, 12):
+                    kk[t, u] -= g * ks[p, u]
+        for t in range(12):
+            for u in range(t):
+                kk[t, u] = kk[u, t]
+    idle_out[b] = nb - live
+    # K̃ = Wᵀ K W, W = diag(W(r_i), W(r_j)): the θ columns, then the θ rows, += r × the δ ones
+    for e in range(2):
+        if e == 0:
+            if ci == 0:
+                continue
+            x0, x1, x2 = r_i[b, 0], r_i[b, 1], r_i[b, 2]
+        else:
+            if cj == 0:
+                continue
+            x0, x1, x2 = r_j[b, 0], r_j[b, 1], r_j[b, 2]
+        o = 6 * e
+        for t in range(12):
+            d0, d1, d2 = kk[t, o + 3], kk[t, o + 4], kk[t, o + 5]
+            kk[t, o] += x1 * d2 - x2 * d1
+            kk[t, o + 1] += x2 * d0 - x0 * d2
+            kk[t, o + 2] += x0 * d1 - x1 * d0
+        for u in range(12):
+            d0, d1, d2 = kk[o + 3, u], kk[o + 4, u], kk[o + 5, u]
+            kk[o, u] += x1 * d2 - x2 * d1
+            kk[o + 1, u] += x2 * d0 - x0 * d2
+            kk[o + 2, u] += x0 * d1 - x1 * d0
+    if (eye_i or ci == 0) and (eye_j or cj == 0):  # both maps the identity: K̃ itself
+        for r in range(c):
+            gr = gidx[r]
+            lr = r if r < ci else 6 + r - ci
+            for q in range(r, c):
+                v = kk[lr, q if q < ci else 6 + q - ci]
+                h[hb, gr, gidx[q]] += v
+                if q != r:
+                    h[hb, gidx[q], gr] += v
+        return
+    # Mᵀ K̃ M, M = diag(M_i, M_j): kt = K̃ M, then ot = Mᵀ kt (its upper triangle is used)
+    if eye_i:
+        for r in range(12):
+            for q in range(ci):
+                kt[r, q] = kk[r, q]
+    else:
+        for r in range(12):
+            for q in range(ci):
+                kt[r, q] = kk[r, 0] * m_i[b, 0, q]
+            for t in range(1, 6):
+                x = kk[r, t]
+                for q in range(ci):
+                    kt[r, q] += x * m_i[b, t, q]
+    if eye_j:
+        for r in range(12):
+            for q in range(cj):
+                kt[r, ci + q] = kk[r, 6 + q]
+    else:
+        for r in range(12):
+            for q in range(cj):
+                kt[r, ci + q] = kk[r, 6] * m_j[b, 0, q]
+            for t in range(1, 6):
+                x = kk[r, 6 + t]
+                for q in range(cj):
+                    kt[r, ci + q] += x * m_j[b, t, q]
+    if eye_i:
+        for r in range(ci):
+            for q in range(c):
+                ot[r, q] = kt[r, q]
+    else:
+        for r in range(ci):
+            for q in range(c):
+                ot[r, q] = m_i[b, 0, r] * kt[0, q]
+            for t in range(1, 6):
+                x = m_i[b, t, r]
+                for q in range(c):
+                    ot[r, q] += x * kt[t, q]
+    if eye_j:
+        for r in range(cj):
+            for q in range(c):
+                ot[ci + r, q] = kt[6 + r, q]
+    else:
+        for r in range(cj):
+            for q in range(c):
+                ot[ci + r, q] = m_j[b, 0, r] * kt[6, q]
+            for t in range(1, 6):
+                x = m_j[b, t, r]
+                for q in range(c):
+                    ot[ci + r, q] += x * kt[6 + t, q]
+    for r in range(c):
+        gr = gidx[r]
+        for q in range(r, c):
+            v = ot[r, q]
+            h[hb, gr, gidx[q]] += v
+            if q != r:
+                h[hb, gidx[q], gr] += v
 
 
 @jit
-def add_member(h, k, s_i, s_j, m_i, r_i, idx_i, m_j, r_j, idx_j, idle_tol, idle_out):
-    """Add one articulated member to the Hessians h (B, n, n): Tᵀ K_art T (3.21–3.24).
+def add_member(h, lo, k, s_i, s_j, m_i, r_i, idx_i, m_j, r_j, idx_j, idle_tol, idle_out):
+    """Add one articulated member to the Hessians h (B, n, n): Tᵀ K_art T (3.21–3.24), h's
+    item b from the inputs' item lo + b (a chunk of the items: inputs (N, …) with N ≥ lo + B;
+    idle_out (N,)).
 
     k (B, 12, 12) the member's stiffness in F0, each end's SAD referred to its plate point;
     s_i (B, 6, ni), s_j (B, 6, nj) the end joints' freedom screws at those points (ni, nj may
@@ -69,165 +262,110 @@ def add_member(h, k, s_i, s_j, m_i, r_i, idx_i, m_j, r_j, idx_j, idle_tol, idle_
     bb = np.empty((max(nb, 1), max(nb, 1)))
     kt = np.empty((12, max(c, 1)))
     ot = np.empty((max(c, 1), max(c, 1)))
-    for b in range(nbat):
+    for hb in range(nbat):
+        b = lo + hb
         for r in range(12):
             for q in range(12):
                 kk[r, q] = k[b, r, q]
-        live = 0
-        if nb:
-            # (K S)ᵀ, S = diag(S_i, S_j); the sums' index outermost, so that the twelve
-            # independent sums proceed together (the order of each sum as a dot product's)
-            for q in range(ni):
-                for r in range(12):
-                    ks[q, r] = s_i[b, 0, q] * kk[0, r]
-                for t in range(1, 6):
-                    x = s_i[b, t, q]
-                    for r in range(12):
-                        ks[q, r] += x * kk[t, r]
-            for q in range(nj):
-                for r in range(12):
-                    ks[ni + q, r] = s_j[b, 0, q] * kk[6, r]
-                for t in range(1, 6):
-                    x = s_j[b, t, q]
-                    for r in range(12):
-                        ks[ni + q, r] += x * kk[6 + t, r]
-            for r in range(nb):  # Sᵀ K S
-                for q in range(ni):
-                    bb[r, q] = ks[r, 0] * s_i[b, 0, q]
-                for t in range(1, 6):
-                    x = ks[r, t]
-                    for q in range(ni):
-                        bb[r, q] += x * s_i[b, t, q]
-                for q in range(nj):
-                    bb[r, ni + q] = ks[r, 6] * s_j[b, 0, q]
-                for t in range(1, 6):
-                    x = ks[r, 6 + t]
-                    for q in range(nj):
-                        bb[r, ni + q] += x * s_j[b, t, q]
-            for r in range(nb):
-                for q in range(r):
-                    x = 0.5 * (bb[r, q] + bb[q, r])
-                    bb[r, q] = x
-                    bb[q, r] = x
-            top = 0.0
-            for r in range(nb):
-                top = max(top, abs(bb[r, r]))
-            scale = top if top > 0 else 1.0
-            for p in range(nb):  # symmetric pivoting: the largest remaining diagonal first
-                pp = p
-                best = bb[p, p]
-                for r in range(p + 1, nb):
-                    if bb[r, r] > best:
-                        pp = r
-                        best = bb[r, r]
-                if not best > idle_tol * scale:
-                    break
-                if pp != p:  # swap β p and pp
-                    for q in range(nb):
-                        x = bb[p, q]
-                        bb[p, q] = bb[pp, q]
-                        bb[pp, q] = x
-                    for q in range(nb):
-                        x = bb[q, p]
-                        bb[q, p] = bb[q, pp]
-                        bb[q, pp] = x
-                    for t in range(12):
-                        x = ks[p, t]
-                        ks[p, t] = ks[pp, t]
-                        ks[pp, t] = x
-                live += 1
-                inv = 1.0 / best
-                for r in range(p + 1, nb):
-                    f = bb[r, p] * inv
-                    for q in range(p + 1, nb):
-                        bb[r, q] -= f * bb[p, q]
-                    for t in range(12):
-                        ks[r, t] -= f * ks[p, t]
-                for t in range(12):  # K −= (K S)_p (K S)_pᵀ / pivot, upper triangle
-                    g = ks[p, t] * inv
-                    for u in range(t, 12):
-                        kk[t, u] -= g * ks[p, u]
-            for t in range(12):
-                for u in range(t):
-                    kk[t, u] = kk[u, t]
-        idle_out[b] = nb - live
-        # K̃ = Wᵀ K W, W = diag(W(r_i), W(r_j)): the θ columns, then the θ rows, += r × the δ ones
-        for e in range(2):
-            if e == 0:
-                if ci == 0:
-                    continue
-                x0, x1, x2 = r_i[b, 0], r_i[b, 1], r_i[b, 2]
-            else:
-                if cj == 0:
-                    continue
-                x0, x1, x2 = r_j[b, 0], r_j[b, 1], r_j[b, 2]
-            o = 6 * e
-            for t in range(12):
-                d0, d1, d2 = kk[t, o + 3], kk[t, o + 4], kk[t, o + 5]
-                kk[t, o] += x1 * d2 - x2 * d1
-                kk[t, o + 1] += x2 * d0 - x0 * d2
-                kk[t, o + 2] += x0 * d1 - x1 * d0
-            for u in range(12):
-                d0, d1, d2 = kk[o + 3, u], kk[o + 4, u], kk[o + 5, u]
-                kk[o, u] += x1 * d2 - x2 * d1
-                kk[o + 1, u] += x2 * d0 - x0 * d2
-                kk[o + 2, u] += x0 * d1 - x1 * d0
-        # Mᵀ K̃ M, M = diag(M_i, M_j): kt = K̃ M, then ot = Mᵀ kt (its upper triangle is used)
-        if eye_i:
-            for r in range(12):
-                for q in range(ci):
-                    kt[r, q] = kk[r, q]
-        else:
-            for r in range(12):
-                for q in range(ci):
-                    kt[r, q] = kk[r, 0] * m_i[b, 0, q]
-                for t in range(1, 6):
-                    x = kk[r, t]
-                    for q in range(ci):
-                        kt[r, q] += x * m_i[b, t, q]
-        if eye_j:
-            for r in range(12):
-                for q in range(cj):
-                    kt[r, ci + q] = kk[r, 6 + q]
-        else:
-            for r in range(12):
-                for q in range(cj):
-                    kt[r, ci + q] = kk[r, 6] * m_j[b, 0, q]
-                for t in range(1, 6):
-                    x = kk[r, 6 + t]
-                    for q in range(cj):
-                        kt[r, ci + q] += x * m_j[b, t, q]
-        if eye_i:
-            for r in range(ci):
-                for q in range(c):
-                    ot[r, q] = kt[r, q]
-        else:
-            for r in range(ci):
-                for q in range(c):
-                    ot[r, q] = m_i[b, 0, r] * kt[0, q]
-                for t in range(1, 6):
-                    x = m_i[b, t, r]
-                    for q in range(c):
-                        ot[r, q] += x * kt[t, q]
-        if eye_j:
-            for r in range(cj):
-                for q in range(c):
-                    ot[ci + r, q] = kt[6 + r, q]
-        else:
-            for r in range(cj):
-                for q in range(c):
-                    ot[ci + r, q] = m_j[b, 0, r] * kt[6, q]
-                for t in range(1, 6):
-                    x = m_j[b, t, r]
-                    for q in range(c):
-                        ot[ci + r, q] += x * kt[6 + t, q]
-        for r in range(c):
-            gr = gidx[r]
-            for q in range(r, c):
-                v = ot[r, q]
-                h[b, gr, gidx[q]] += v
-                if q != r:
-                    h[b, gidx[q], gr] += v
+        _articulate_add(h, hb, kk, ks, bb, kt, ot, gidx, s_i, s_j, m_i, r_i, m_j, r_j, ni, nj, ci, cj, eye_i, eye_j,
+                        idle_tol, idle_out, b)
+
+
+@_inline
+def _beam_into(kk, a0, a1, a2, b0, b1, b2, n0, n1, n2, ea, gj, ei_y, ei_z):
+    """The Euler–Bernoulli member a → b (thesis (3.12)–(3.14)) in F0 into kk (12, 12), the matrix
+    of :func:`model.springs.beam_stiffness`: x along the member, z the hint n made ⟂ to x (a
+    fixed fallback where n ∥ x, as :func:`model.structure.beam_axes`), y = z × x.  Written by
+    blocks of 3×3, ``K0 = D K Dᵀ`` (D = diag(R, R, R, R), R = [x y z]) with each local block
+    a diagonal ``diag(a, b, c) → a xxᵀ + b yyᵀ + c zzᵀ`` or the bending coupling
+    ``z6 e_z e_yᵀ − y6 e_y e_zᵀ → G = z6 z yᵀ − y6 y zᵀ``.  m, N, N·m²; [θi; δi; θj; δj]."""
+    d0, d1, d2 = b0 - a0, b1 - a1, b2 - a2
+    L = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    x0, x1, x2 = d0 / L, d1 / L, d2 / L
+    h = n0 * x0 + n1 * x1 + n2 * x2
+    z0, z1, z2 = n0 - h * x0, n1 - h * x1, n2 - h * x2
+    zn = np.sqrt(z0 * z0 + z1 * z1 + z2 * z2)
+    if not zn > 1e-9:
+        z0, z1, z2 = x1 * 0.866 - x2 * -0.4, x2 * 0.3 - x0 * 0.866, x0 * -0.4 - x1 * 0.3
+    zn = np.sqrt(z0 * z0 + z1 * z1 + z2 * z2)
+    z0, z1, z2 = z0 / zn, z1 / zn, z2 / zn
+    y0, y1, y2 = z1 * x2 - z2 * x1, z2 * x0 - z0 * x2, z0 * x1 - z1 * x0
+    ax = ea / L
+    to = gj / L
+    zz12, zz6, zz4, zz2 = 12 * ei_z / L**3, 6 * ei_z / L**2, 4 * ei_z / L, 2 * ei_z / L
+    y12, y6, y4, y2_ = 12 * ei_y / L**3, 6 * ei_y / L**2, 4 * ei_y / L, 2 * ei_y / L
+    xv = (x0, x1, x2)
+    yv = (y0, y1, y2)
+    zv = (z0, z1, z2)
+    for i in range(3):
+        for j in range(i, 3):
+            xx = xv[i] * xv[j]
+            yy = yv[i] * yv[j]
+            zz = zv[i] * zv[j]
+            a = to * xx + y4 * yy + zz4 * zz  # θθ, one end
+            c = -to * xx + y2_ * yy + zz2 * zz  # θi θj
+            d = ax * xx + zz12 * yy + y12 * zz  # δδ, one end (−d between the ends)
+            for (r, q, v) in ((i, j, a), (6 + i, 6 + j, a), (i, 6 + j, c), (6 + i, j, c), (3 + i, 3 + j, d),
+                              (9 + i, 9 + j, d), (3 + i, 9 + j, -d), (9 + i, 3 + j, -d)):
+                kk[r, q] = v
+                kk[q, r] = v
+        for j in range(3):
+            g = zz6 * zv[i] * yv[j] - y6 * yv[i] * zv[j]  # G[i, j]: θ rows, δ columns
+            for (r, q, v) in ((i, 3 + j, g), (i, 9 + j, -g), (6 + i, 3 + j, g), (6 + i, 9 + j, -g)):
+                kk[r, q] = v
+                kk[q, r] = v
+
+
+@jit
+def add_beam(h, lo, pa, pb, hint, ea, gj, ei_y, ei_z, s_i, s_j, m_i, r_i, idx_i, m_j, r_j, idx_j, idle_tol,
+             idle_out):
+    """:func:`add_member` of an Euler–Bernoulli member built in the kernel (:func:`_beam_into`)
+    from its end points pa, pb (B, 3) (m), its section's n hint (B, 3) and ea, gj, ei_y, ei_z
+    (B,) (N, N·m²): the 12×12 never stored.  The other arguments as :func:`add_member`'s."""
+    nbat = h.shape[0]
+    ni = s_i.shape[2]
+    nj = s_j.shape[2]
+    nb = ni + nj
+    ci = idx_i.shape[0]
+    cj = idx_j.shape[0]
+    c = ci + cj
+    eye_i = m_i.shape[1] == 0
+    eye_j = m_j.shape[1] == 0
+    gidx = np.empty(c, dtype=np.int64)
+    for r in range(ci):
+        gidx[r] = idx_i[r]
+    for r in range(cj):
+        gidx[ci + r] = idx_j[r]
+    kk = np.empty((12, 12))
+    ks = np.empty((max(nb, 1), 12))
+    bb = np.empty((max(nb, 1), max(nb, 1)))
+    kt = np.empty((12, max(c, 1)))
+    ot = np.empty((max(c, 1), max(c, 1)))
+    for hb in range(nbat):
+        b = lo + hb
+        _beam_into(kk, pa[b, 0], pa[b, 1], pa[b, 2], pb[b, 0], pb[b, 1], pb[b, 2],
+                   hint[b, 0], hint[b, 1], hint[b, 2], ea[b], gj[b], ei_y[b], ei_z[b])
+        _articulate_add(h, hb, kk, ks, bb, kt, ot, gidx, s_i, s_j, m_i, r_i, m_j, r_j, ni, nj, ci, cj, eye_i, eye_j,
+                        idle_tol, idle_out, b)
+
+
+@jit
+def lock_freedoms(h, d, keep):
+    """Locked freedoms decoupled with a unit diagonal in h (B, n, n), in place, as
+    :meth:`model.assembly.Assembly.apply_locks`: coordinate d[j] (nl,) scaled by keep (B, nl)
+    (1 passive, 0 locked) in its row and column, 1 − keep added to its diagonal."""
+    n = h.shape[1]
+    for b in range(h.shape[0]):
+        for j in range(d.shape[0]):
+            x = keep[b, j]
+            if x == 1.0:
+                continue
+            c = d[j]
+            for q in range(n):
+                h[b, c, q] *= x
+            for q in range(n):
+                h[b, q, c] *= x
+            h[b, c, c] += 1.0 - x
 
 
 @jit
@@ -237,13 +375,16 @@ def schur_spd(h, keep, cond, out, bad):
     diagonal (a mechanism: out is NaN there).  An item with a value that is not finite comes
     out NaN (not flagged bad).  Elimination without pivoting as the reference
     (:func:`model.assembly._solve_spd`), row operations skipped where the multiplier is zero (the
-    Hessian's blocks of bodies that share no spring), the sums' index outermost."""
+    Hessian's blocks of bodies that share no spring) and kept within each row's envelope (its
+    last nonzero column, grown by the rows it is updated with: the terms left out are exact
+    zeros), the sums' index outermost."""
     nbat = h.shape[0]
     nc = cond.shape[0]
     nk = keep.shape[0]
     a = np.empty((nc, nc))
     x = np.empty((nc, nk))
     piv_inv = np.empty(nc)
+    hi = np.empty(nc, dtype=np.int64)
     acc = np.empty(nk)
     for b in range(nbat):
         finite = True
@@ -266,6 +407,11 @@ def schur_spd(h, keep, cond, out, bad):
         scale = 0.0
         for r in range(nc):
             scale = max(scale, abs(a[r, r]))
+            hi[r] = r  # the row's last nonzero: its envelope, within which all fill-in stays
+            for c in range(nc - 1, r, -1):
+                if a[r, c] != 0.0:
+                    hi[r] = c
+                    break
         singular = nc > 0 and not scale > 0
         for p in range(nc):
             piv = a[p, p]
@@ -274,13 +420,18 @@ def schur_spd(h, keep, cond, out, bad):
                 piv = 1.0
             a[p, p] = piv
             piv_inv[p] = piv
+            end = hi[p] + 1  # the terms beyond row p's envelope are exact zeros
             for r in range(p + 1, nc):
-                f = a[r, p] / piv
+                v = a[r, p]
+                if v == 0.0:
+                    continue
+                f = v / piv
                 if f != 0.0:
-                    for c in range(p + 1, nc):
+                    for c in range(p + 1, end):
                         a[r, c] -= f * a[p, c]
                     for c in range(nk):
                         x[r, c] -= f * x[p, c]
+                    hi[r] = max(hi[r], hi[p])
         if singular:
             bad[b] = True
             out[b] = np.nan
@@ -288,7 +439,7 @@ def schur_spd(h, keep, cond, out, bad):
         for p in range(nc - 1, -1, -1):
             for c in range(nk):
                 acc[c] = x[p, c]
-            for j in range(p + 1, nc):
+            for j in range(p + 1, hi[p] + 1):
                 v = a[p, j]
                 if v != 0.0:
                     for c in range(nk):

@@ -61,6 +61,31 @@ def _factor_twists(factors) -> np.ndarray:
     return np.ascontiguousarray(np.stack([f.twist for f in factors], axis=1), dtype=float)
 
 
+def _segments(twists: np.ndarray, factors) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The limb's factors in segments for :func:`model.kernels.ik.limb_newton_segments`: runs of
+    consecutive factors whose home twists (nd, nf, 6) are equal in every design turn as one,
+    ``exp(ξ a) exp(ξ b) = exp(ξ (a + b))`` (the angle of a segment ``Σ coef q_var``).  Returns
+    (a factor of each segment (ns,), the segments' starts in the terms (ns + 1,), the terms'
+    variables and ±1 coefficients (nf,), each segment's mirror (ns,): an earlier rotation whose
+    angle is exactly its negative, whose sine and cosine it reuses, or −1)."""
+    seg_factor, seg_start = [], []
+    for f in range(len(factors)):
+        if not (f and np.array_equal(twists[:, f], twists[:, f - 1])):
+            seg_factor.append(f)
+            seg_start.append(f)
+    seg_start.append(len(factors))
+    terms = [[(factors[f].var, factors[f].coef) for f in range(a, b)] for a, b in zip(seg_start, seg_start[1:])]
+    mirror = []  # an earlier rotation segment whose angle is exactly this one's negative, or −1
+    for s, ts in enumerate(terms):
+        neg = [(v, -c) for v, c in ts]
+        rot = bool(np.all(np.sum(twists[:, seg_factor[s], :3] ** 2, -1) > 0.5))
+        mirror.append(next((e for e in range(s) if rot and terms[e] == neg and mirror[e] < 0
+                            and np.all(np.sum(twists[:, seg_factor[e], :3] ** 2, -1) > 0.5)), -1))
+    return (np.array(seg_factor, dtype=np.int64), np.array(seg_start, dtype=np.int64),
+            np.array([f.var for f in factors], dtype=np.int64), np.array([f.coef for f in factors], dtype=float),
+            np.array(mirror, dtype=np.int64))
+
+
 @dataclass
 class Chain:
     """A limb at variables q: the motion after each factor (…, nf, 3, 3) and (…, nf, 3), each
@@ -194,15 +219,14 @@ def inverse_kinematics(robot: CompiledRobot, pose, iterations: int = MAX_ITERATI
     for li, factors in enumerate(robot.factors):
         nv = robot.n_vars[li]
         if compiled and factors and nv:
-            from ..kernels.ik import limb_newton
+            from ..kernels.ik import limb_newton_segments
 
             q = np.empty((len(rows), nv))
             r = np.empty(len(rows))
-            limb_newton(_factor_twists(factors),
-                        np.array([f.coef for f in factors], dtype=float),
-                        np.array([f.var for f in factors], dtype=np.int64),
-                        nv, np.ascontiguousarray(rows), np.ascontiguousarray(rot_t), np.ascontiguousarray(tcp_t),
-                        np.ascontiguousarray(tcp_i, dtype=float), iterations, TOLERANCE, q, r)
+            twists = _factor_twists(factors)
+            limb_newton_segments(twists, *_segments(twists, factors), nv, np.ascontiguousarray(rows),
+                                 np.ascontiguousarray(rot_t), np.ascontiguousarray(tcp_t),
+                                 np.ascontiguousarray(tcp_i, dtype=float), iterations, TOLERANCE, q, r)
             r = r.reshape(batch)
             qs.append(q.reshape(batch + (nv,)))
             oks.append(r < TOLERANCE)

@@ -22,7 +22,7 @@ import numpy as np
 from ..inertia import frame_inertia
 from ..kernels import kernels_enabled
 from ..springs import beam_stiffness
-from ..structure import GROUND, FlexibleMember, GroundedSpring, MemberEnd, RigidBody, Structure
+from ..structure import GROUND, FlexibleMember, GroundedSpring, MemberEnd, RigidBody, Structure, beam_axes
 from .compiled import CompiledRobot
 from .description import MemberJoint, PairJoint, PiJoint
 from .kinematics import limb_chain, platform_target
@@ -31,16 +31,29 @@ __all__ = ["robot_structure", "body_motions"]
 
 
 def _apply(rot, pos, x):
-    return np.einsum("...ij,...j->...i", rot, x) + pos
+    """rot x + pos: rot (..., 3, 3), pos and x (..., 3) (broadcast); by the compiled
+    :func:`model.kernels.motion.apply_motion` where rot and pos are (nd, m, …) and x broadcasts
+    to them without growing them."""
+    x = np.asarray(x, dtype=float)
+    if (kernels_enabled() and rot.ndim == 4 and pos.shape == rot.shape[:-1] and x.ndim == 3
+            and x.shape[0] in (1, rot.shape[0]) and x.shape[1] in (1, rot.shape[1])
+            and rot.dtype == float and pos.dtype == float):
+        from ..kernels.motion import apply_motion
+
+        out = np.empty(pos.shape)
+        apply_motion(rot, pos, x, out)
+        return out
+    return rot[..., 0] * x[..., 0, None] + rot[..., 1] * x[..., 1, None] + rot[..., 2] * x[..., 2, None] + pos
+
+
+def _rotate(rot, x):
+    """rot x: rot (..., 3, 3), x (..., 3) (broadcast)."""
+    return rot[..., 0] * x[..., 0, None] + rot[..., 1] * x[..., 1, None] + rot[..., 2] * x[..., 2, None]
 
 
 def _col(a, extra):
     a = np.asarray(a, dtype=float)
     return a.reshape(a.shape[:1] + (1,) * extra + a.shape[1:])
-
-
-def _unit(v):
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
 def body_motions(robot: CompiledRobot, q: list[np.ndarray], pose) -> tuple[dict, dict]:
@@ -178,7 +191,7 @@ def robot_structure(robot: CompiledRobot, q: list[np.ndarray], pose, inertia: bo
             sec = robot.sections[(ji, 0)]
             a = _apply(rp, pp, _col(ja.data["point"], ax))
             b = _apply(rc, pc, _col(ja.data["point2"], ax))
-            n = np.einsum("...ij,...j->...i", rp, _col(ja.data["n"], ax))
+            n = _rotate(rp, _col(ja.data["n"], ax))
             members.append(_member(f"{j.name}", a, b, n, sec, ax, MemberEnd(j.parent, a), MemberEnd(j.child, b)))
             continue
         c1, c2 = _col(ja.data["c1"], ax), _col(ja.data["c2"], ax)
@@ -191,7 +204,7 @@ def robot_structure(robot: CompiledRobot, q: list[np.ndarray], pose, inertia: bo
                 off_n = _col(ja.data["offset_n"][..., k], ax)[..., None]
                 a = _apply(rp, pp, c1 + off * qv + off_n * nv)
                 b = _apply(rc, pc, c2 + off * qv + off_n * nv)
-                n = np.einsum("...ij,...j->...i", rp, nv)
+                n = _rotate(rp, nv)
                 lock = j.locked_hinges
                 members.append(_member(name, a, b, n, sec, ax,
                                        MemberEnd(j.parent, a, "rigid" if lock in ("parent", "all") else "R", n),
@@ -200,32 +213,21 @@ def robot_structure(robot: CompiledRobot, q: list[np.ndarray], pose, inertia: bo
                 tv = _col(ja.data["t"], ax)
                 a = _apply(rp, pp, c1 + off * tv)
                 b = _apply(rc, pc, c2 + off * tv)
-                t_now = np.einsum("...ij,...j->...i", rp, tv)
+                t_now = _rotate(rp, tv)
                 members.append(_member(name, a, b, t_now, sec, ax, MemberEnd(j.parent, a, "S"),
                                        MemberEnd(j.child, b, "S")))
     return Structure(bodies, members, springs)
 
 
 def _member(name, a, b, n_hint, sec, ax, end_i, end_j) -> FlexibleMember:
-    """An Euler–Bernoulli member a → b, its section's n axis along n_hint (made ⟂ to it)."""
-    d = b - a
-    length = np.linalg.norm(d, axis=-1)
-    x = d / length[..., None]
-    z = n_hint - np.sum(n_hint * x, -1, keepdims=True) * x
-    zn = np.linalg.norm(z, axis=-1, keepdims=True)
-    alt = np.cross(x, np.array([0.3, -0.4, 0.866]))
-    z = np.where(zn > 1e-9, z, alt)
-    z = _unit(z)
+    """An Euler–Bernoulli member a → b, its section's n axis along n_hint (made ⟂ to it): with the
+    kernels given by its geometry (its 12×12 built in the compiled assembly), else its 12×12."""
     col = lambda v: _col(v, ax)  # noqa: E731
+    props = (col(sec.ea), col(sec.gj), col(sec.ei_p), col(sec.ei_n))
     if kernels_enabled():
-        from ..kernels.beams import beam_global
-        from ..kernels.condensation import flat
-
-        props = [length, col(sec.ea), col(sec.gj), col(sec.ei_p), col(sec.ei_n)]
-        shape = np.broadcast_shapes(*(np.shape(v) for v in props), x.shape[:-1], z.shape[:-1])
-        k = np.empty((int(np.prod(shape, dtype=int)), 12, 12))
-        beam_global(*(flat(v, shape, ()) for v in props), flat(x, shape, (3,)), flat(z, shape, (3,)), k)
-        k = k.reshape(shape + (12, 12))
-    else:
-        k = beam_stiffness(length, col(sec.ea), col(sec.gj), col(sec.ei_p), col(sec.ei_n), x, z)
+        length = np.sqrt(np.sum((b - a) ** 2, axis=-1))
+        return FlexibleMember(name, None, end_i, end_j, col(sec.mass_per_length) * length,
+                              beam=(a, b, n_hint) + props)
+    length, x, z = beam_axes(a, b, n_hint)
+    k = beam_stiffness(length, *props, x, z)
     return FlexibleMember(name, k, end_i, end_j, col(sec.mass_per_length) * length)
