@@ -231,7 +231,8 @@ def _dask_client(address: str | None):
 
 
 def _warm_kernels() -> None:
-    """The compiled kernels loaded (or compiled, once per installation) before the first claim."""
+    """The compiled kernels loaded (or compiled, once per installation) while the worker waits for
+    its first run (a run claimed meanwhile waits for the compilation it needs, not for all of it)."""
     from model.kernels import kernels_enabled
 
     if not kernels_enabled():
@@ -292,8 +293,8 @@ def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_sec
         except StorageUnavailable as e:
             log.warning("worker %s: %s; retrying in %.1f s", me, e, backoff.delay)
             backoff.wait(stopping)
-    if store is not None and not should_stop():
-        _warm_kernels()
+    if store is not None and not should_stop():  # beside the loop: a stop or an orphaning is seen at once
+        threading.Thread(target=_warm_kernels, name="kernels-warm-up", daemon=True).start()
     client = _dask_client(dask_scheduler)
     done = 0
     backoff.reset()
