@@ -390,6 +390,9 @@ class RunSpec(_M):
 
     @model_validator(mode="after")
     def _variables_exist(self):
+        if self.by_variables and self.robot is not None and self.base_design != "reference":
+            raise ValueError("robot: give the base design of a space by variables as `robot` or as an SMG "
+                             "`base_design`, not both")
         if self.by_variables:
             from .named_space import NamedDesignSpace, base_design_of
 

@@ -364,6 +364,7 @@ def test_a_worker_runs_a_delta_study_submitted_to_the_api(tmp_path):
     ({"objectives": [{"name": "deflection"}, {"name": "deflection", "wrench": [0, 0, 0, 0, 0, 100]}]},
      "the same objective is listed twice"),
     ({"robot": {"robot": []}}, "robot"),
+    ({"base_design": __import__("model").preset().to_interchange()}, "not both"),
 ])
 def test_specs_by_variables_that_cannot_run_are_refused_naming_the_field(over, words):
     with pytest.raises((ValidationError, ValueError)) as e:
