@@ -11,7 +11,7 @@ from .smg.design import PRESETS as SMG_PRESETS
 from .smg.design import SMGDesign, preset
 
 __all__ = ["design_from_data", "any_preset", "ROBOT_PRESETS", "FAMILIES", "AnyDesign", "DESCRIPTION_PRESETS",
-           "stiffness", "frequencies", "as_description"]
+           "stiffness", "frequencies", "as_description", "family_of"]
 
 AnyDesign = SMGDesign | DeltaDesign | RobotDescription
 #: "robot" field → the family's design model (None: the SMG); "general": any robot as data
@@ -47,7 +47,9 @@ def any_preset(name: str) -> AnyDesign:
     raise KeyError(f"unknown design preset {name!r}; known: {ROBOT_PRESETS}")
 
 
-def _family(designs):
+def family_of(designs):
+    """The design model of a design or a list of designs of one family (SMGDesign, DeltaDesign,
+    RobotDescription; an SMG `DesignBatch` counts as SMGDesign); TypeError otherwise."""
     first = designs if not isinstance(designs, (list, tuple)) else designs[0]
     for kind in (SMGDesign, DeltaDesign, RobotDescription):
         if isinstance(first, kind):
@@ -64,7 +66,7 @@ def stiffness(designs, poses=None, *, cycle: int | None = None):
     poses: the SMG's fast path (`model.evaluate_stiffness`), the Delta's closed-form plug-in
     (`model.delta.delta_stiffness`) or the generic path of a description (`model.robot.robot_stiffness`);
     every result has names, poses, K, kappa_t, kappa_r, lambda_min_k22, lambda_min_k11, ok, reason."""
-    family = _family(designs)
+    family = family_of(designs)
     if family is SMGDesign:
         from .smg.evaluate import evaluate_stiffness
 
@@ -80,7 +82,7 @@ def stiffness(designs, poses=None, *, cycle: int | None = None):
 
 def frequencies(designs, poses=None, *, cycle: int | None = None, lumped: bool = False):
     """Natural frequencies (Hz, lowest first) for designs of any one family (as `stiffness`)."""
-    family = _family(designs)
+    family = family_of(designs)
     if family is SMGDesign:
         from .smg.dynamics import natural_frequencies
 

@@ -38,7 +38,7 @@ import numpy as np
 
 from model.delta.design import DeltaDesign
 from model.robot.description import RobotDescription
-from model.robots import as_description, frequencies, stiffness
+from model.robots import as_description, family_of, frequencies, stiffness
 from model.smg.design import SMGDesign
 
 from .spec import RequiredWorkspaceSpec
@@ -101,20 +101,25 @@ def _delta_frequencies(batch, cycle=None):
     return delta_frequencies(batch, cycle=cycle, n=1)
 
 
-def _family(designs):
-    first = designs[0]
-    for kind in (SMGDesign, DeltaDesign, RobotDescription):
-        if isinstance(first, kind):
-            return kind
-    raise TypeError(f"not a robot design: {type(first).__name__}")
-
-
 def _compiled(designs, cache: dict):
     if "compiled" not in cache:
         from model.robot import compile_robot
 
         cache["compiled"] = compile_robot([as_description(d) for d in designs])
     return cache["compiled"]
+
+
+def _reference_structure(designs, cache):
+    """The designs' structure at their reference poses (computed once per population) and the poses."""
+    if "reference_structure" not in cache:
+        from model.robot.kinematics import inverse_kinematics
+        from model.robot.posture import robot_structure
+
+        r = _compiled(designs, cache)
+        p = r.reference_pose[:, None, :]
+        ik = inverse_kinematics(r, p)
+        cache["reference_structure"] = (robot_structure(r, [np.where(ik.ok[..., None], q, 0.0) for q in ik.q], p), p)
+    return cache["reference_structure"]
 
 
 def _masses(designs, family, cache) -> tuple[np.ndarray, np.ndarray]:
@@ -128,14 +133,9 @@ def _masses(designs, family, cache) -> tuple[np.ndarray, np.ndarray]:
 
         m = [moving_mass(d) for d in designs]
         return np.array([x["total"] for x in m]), np.array([x["proximal_members"] + x["distal_members"] for x in m])
-    from model.robot.kinematics import inverse_kinematics
-    from model.robot.posture import robot_structure
     from model.structure import GROUND
 
-    r = _compiled(designs, cache)
-    p = r.reference_pose[:, None, :]
-    ik = inverse_kinematics(r, p)
-    st = robot_structure(r, [np.where(ik.ok[..., None], q, 0.0) for q in ik.q], p)
+    st, p = _reference_structure(designs, cache)
     moving = sum(np.broadcast_to(np.asarray(b.mass, float), p.shape[:-1]) for b in st.bodies)
     members = [np.broadcast_to(np.asarray(m.mass, float), p.shape[:-1]) for m in st.members]
     movers = [mm for m, mm in zip(st.members, members) if not (m.end_i.body == GROUND and m.end_j.body == GROUND)]
@@ -146,14 +146,9 @@ def _masses(designs, family, cache) -> tuple[np.ndarray, np.ndarray]:
 def _footprint(designs, family, cache) -> np.ndarray:
     if family is DeltaDesign:
         return np.array([d.geometry.base_radius for d in designs], dtype=float)
-    from model.robot.kinematics import inverse_kinematics
-    from model.robot.posture import robot_structure
     from model.structure import GROUND
 
-    r = _compiled(designs, cache)
-    p = r.reference_pose[:, None, :]
-    ik = inverse_kinematics(r, p)
-    st = robot_structure(r, [np.where(ik.ok[..., None], q, 0.0) for q in ik.q], p)
+    st, p = _reference_structure(designs, cache)
     pts = [e.point for m in st.members for e in (m.end_i, m.end_j) if e.body == GROUND]
     pts += [b.ref for b in st.bodies if b.joint is not None and b.joint[0] == GROUND]
     if not pts:
@@ -226,7 +221,7 @@ def population_quantities(designs, wanted, samples: int, cycle_reachable: bool,
                           required: RequiredWorkspaceSpec | None) -> dict:
     """Every wanted quantity (ObjectiveSpec-likes) of designs of one family: {label: (n,)}, and
     `pose_ok`, `cycle_ok_fraction`, `required_missed` (n,)."""
-    family = _family(designs)
+    family = family_of(designs)
     cache: dict = {}
     out = {}
     modes = {(o.name, o.mode) for o in wanted}
