@@ -1,7 +1,9 @@
 """Compiled kernels (numba) for the hot paths, each the same algorithm as a NumPy reference
 elsewhere in `model` that the tests compare it with (1e-12): the generic inverse kinematics'
 Newton iteration (`ik`), a member's articulation, congruence and scatter into the Hessian and
-the Schur-complement condensation (`condensation`), the Euler–Bernoulli member in F0 (`beams`).
+the Schur-complement condensation, the Euler–Bernoulli member built in the assembly
+(`condensation`), point motions (`motion`), the families' fast paths (`smg`, `delta`), the
+stiffness indices (`indices`) and the n lowest natural frequencies (`modal`).
 
 Compilation is cached on disk (numba's cache, next to these files or, where that directory is
 read-only, in ``NUMBA_CACHE_DIR`` or the user's cache); where no cache can be written the

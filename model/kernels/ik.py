@@ -7,12 +7,10 @@ position error), the step the damped Gauss–Newton step ``(JᵀJ + μ1) Δq = J
 μ = 1e-12 tr(JᵀJ), at most 0.5 in norm; an item stops after the step taken once its error is
 below 1e-3 of the tolerance.  Lengths m, angles rad.
 
-:func:`limb_newton_segments` (the one the generic path uses) runs the same iteration on the
-limb's *segments*: consecutive factors with the same twist in every design turn as one
-(``exp(ξ a) exp(ξ b) = exp(ξ (a + b))``, their Jacobian columns the same current twist), a
-segment whose angle is another's negative reuses its sine and cosine (a spatial
-parallelogram's opposite turns), the motion kept in scalars; :func:`limb_newton` turns factor
-by factor.
+:func:`limb_newton_segments` runs the iteration on the limb's *segments*: consecutive factors
+with the same twist in every design turn as one (``exp(ξ a) exp(ξ b) = exp(ξ (a + b))``, their
+Jacobian columns the same current twist), a segment whose angle is another's negative reuses its
+sine and cosine (a spatial parallelogram's opposite turns), the motion kept in scalars.
 """
 
 from __future__ import annotations
@@ -26,7 +24,7 @@ from ._jit import jit
 #: reference counting on every call)
 _inline = numba.njit(inline="always")
 
-__all__ = ["limb_newton"]
+__all__ = ["limb_newton_segments", "limb_motions"]
 
 
 @jit
@@ -64,95 +62,6 @@ def _exp_twist(w0, w1, w2, v0, v1, v2, q, rot, p):
         p[2] = v2 * q
 
 
-@jit
-def _rotation_vector(r, out):
-    """log of a rotation (3, 3) as a rotation vector into out (3,) (as the NumPy reference)."""
-    a0 = 0.5 * (r[2, 1] - r[1, 2])
-    a1 = 0.5 * (r[0, 2] - r[2, 0])
-    a2 = 0.5 * (r[1, 0] - r[0, 1])
-    s = np.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
-    c = 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0)
-    ang = np.arctan2(s, c)
-    scale = ang / s if s > 1e-15 else 1.0
-    out[0] = a0 * scale
-    out[1] = a1 * scale
-    out[2] = a2 * scale
-    if c < -0.99:  # near π: the axis from (R + Rᵀ)/2 + 1
-        sym = np.empty((3, 3))
-        for i in range(3):
-            for j in range(3):
-                sym[i, j] = 0.5 * (r[i, j] + r[j, i]) + (1.0 if i == j else 0.0)
-        col = 0
-        for i in range(1, 3):
-            if sym[i, i] > sym[col, col]:
-                col = i
-        n = np.sqrt(sym[0, col] ** 2 + sym[1, col] ** 2 + sym[2, col] ** 2)
-        n = max(n, 1e-300)
-        e0, e1, e2 = sym[0, col] / n, sym[1, col] / n, sym[2, col] / n
-        if e0 * a0 + e1 * a1 + e2 * a2 < 0:
-            e0, e1, e2 = -e0, -e1, -e2
-        out[0] = e0 * ang
-        out[1] = e1 * ang
-        out[2] = e2 * ang
-
-
-@jit
-def _limb_error(tw, coef, var, q, rot_t, tcp_t, tcp_i, cols, err, work):
-    """Forward kinematics of one limb at q: the TCP-referred twist of each factor into cols
-    (nf, 6) and the pose error into err (6,); work (nf + 7, 6) scratch."""
-    nf = tw.shape[0]
-    cur = work[:nf]
-    r = work[nf:nf + 3, :3]
-    nr = work[nf:nf + 3, 3:]
-    er = work[nf + 3:nf + 6, :3]
-    rel = work[nf + 3:nf + 6, 3:]
-    p = work[nf + 6, :3]
-    ep = work[nf + 6, 3:]
-    for i in range(3):
-        p[i] = 0.0
-        for j in range(3):
-            r[i, j] = 1.0 if i == j else 0.0
-    for f in range(nf):
-        # the factor's current twist: [R ω; R v + p × R ω]
-        for i in range(3):
-            cur[f, i] = r[i, 0] * tw[f, 0] + r[i, 1] * tw[f, 1] + r[i, 2] * tw[f, 2]
-        for i in range(3):
-            cur[f, 3 + i] = r[i, 0] * tw[f, 3] + r[i, 1] * tw[f, 4] + r[i, 2] * tw[f, 5]
-        cur[f, 3] += p[1] * cur[f, 2] - p[2] * cur[f, 1]
-        cur[f, 4] += p[2] * cur[f, 0] - p[0] * cur[f, 2]
-        cur[f, 5] += p[0] * cur[f, 1] - p[1] * cur[f, 0]
-        _exp_twist(tw[f, 0], tw[f, 1], tw[f, 2], tw[f, 3], tw[f, 4], tw[f, 5], coef[f] * q[var[f]], er, ep)
-        q0 = r[0, 0] * ep[0] + r[0, 1] * ep[1] + r[0, 2] * ep[2] + p[0]
-        q1 = r[1, 0] * ep[0] + r[1, 1] * ep[1] + r[1, 2] * ep[2] + p[1]
-        q2 = r[2, 0] * ep[0] + r[2, 1] * ep[1] + r[2, 2] * ep[2] + p[2]
-        p[0], p[1], p[2] = q0, q1, q2
-        for i in range(3):
-            for j in range(3):
-                nr[i, j] = r[i, 0] * er[0, j] + r[i, 1] * er[1, j] + r[i, 2] * er[2, j]
-        for i in range(3):
-            for j in range(3):
-                r[i, j] = nr[i, j]
-    now0 = r[0, 0] * tcp_i[0] + r[0, 1] * tcp_i[1] + r[0, 2] * tcp_i[2] + p[0]
-    now1 = r[1, 0] * tcp_i[0] + r[1, 1] * tcp_i[1] + r[1, 2] * tcp_i[2] + p[1]
-    now2 = r[2, 0] * tcp_i[0] + r[2, 1] * tcp_i[1] + r[2, 2] * tcp_i[2] + p[2]
-    for i in range(3):
-        for j in range(3):
-            rel[i, j] = rot_t[i, 0] * r[j, 0] + rot_t[i, 1] * r[j, 1] + rot_t[i, 2] * r[j, 2]
-    _rotation_vector(rel, err[:3])
-    err[3] = tcp_t[0] - now0
-    err[4] = tcp_t[1] - now1
-    err[5] = tcp_t[2] - now2
-    now = (now0, now1, now2)
-    for f in range(nf):
-        w0, w1, w2 = cur[f, 0], cur[f, 1], cur[f, 2]
-        cols[f, 0] = w0
-        cols[f, 1] = w1
-        cols[f, 2] = w2
-        cols[f, 3] = cur[f, 3] + (w1 * now[2] - w2 * now[1])
-        cols[f, 4] = cur[f, 4] + (w2 * now[0] - w0 * now[2])
-        cols[f, 5] = cur[f, 5] + (w0 * now[1] - w1 * now[0])
-
-
 @_inline
 def _solve(a, b, x):
     """a x = b for a small square a (n, n), b (n,) into x (n,): Gaussian elimination with
@@ -183,77 +92,6 @@ def _solve(a, b, x):
         for j in range(k + 1, n):
             acc -= a[k, j] * x[j]
         x[k] = acc / a[k, k]
-
-
-@jit
-def _max_abs(err):
-    """max |err_i|, NaN if any component is NaN (as NumPy's max)."""
-    big = 0.0
-    for i in range(err.shape[0]):
-        if np.isnan(err[i]):
-            return np.nan
-        big = max(big, abs(err[i]))
-    return big
-
-
-@jit
-def limb_newton(twists, coef, var, n_vars, rows, rot_t, tcp_t, tcp_i, iterations, tol, q_out, res_out):
-    """One limb's variables for every item by Newton's method from q = 0.
-
-    twists (nd, nf, 6) at home; coef (nf,) ±1; var (nf,) the variable each factor turns;
-    rows (m,) each item's design; rot_t (m, 3, 3), tcp_t (m, 3) the platform's target
-    orientation and TCP position; tcp_i (m, 3) the TCP at home.  Writes q_out (m, n_vars) and
-    res_out (m,): the largest error component after the iteration (m or rad)."""
-    m = rows.shape[0]
-    nf = coef.shape[0]
-    cols = np.empty((nf, 6))
-    err = np.empty(6)
-    work = np.empty((nf + 7, 6))
-    jac = np.empty((6, n_vars))
-    a = np.empty((n_vars, n_vars))
-    g = np.empty(n_vars)
-    step = np.empty(n_vars)
-    q = np.empty(n_vars)
-    for it in range(m):
-        tw = twists[rows[it]]
-        q[:] = 0.0
-        for _ in range(iterations):
-            _limb_error(tw, coef, var, q, rot_t[it], tcp_t[it], tcp_i[it], cols, err, work)
-            jac[:] = 0.0
-            for f in range(nf):
-                for i in range(6):
-                    jac[i, var[f]] += coef[f] * cols[f, i]
-            for i in range(n_vars):
-                for j in range(n_vars):
-                    acc = 0.0
-                    for r_ in range(6):
-                        acc += jac[r_, i] * jac[r_, j]
-                    a[i, j] = acc
-                acc = 0.0
-                for r_ in range(6):
-                    acc += jac[r_, i] * err[r_]
-                g[i] = acc
-            tr = 0.0
-            for i in range(n_vars):
-                tr += a[i, i]
-            mu = 1e-12 * (tr + 1e-30)
-            for i in range(n_vars):
-                a[i, i] += mu
-            _solve(a, g, step)
-            norm = 0.0
-            for i in range(n_vars):
-                norm += step[i] * step[i]
-            norm = np.sqrt(norm)
-            scale = min(1.0, 0.5 / max(norm, 1e-300))
-            for i in range(n_vars):
-                new = q[i] + step[i] * scale
-                q[i] = new if np.isfinite(new) else 0.0
-            if not _max_abs(err) >= 1e-3 * tol:
-                break
-        _limb_error(tw, coef, var, q, rot_t[it], tcp_t[it], tcp_i[it], cols, err, work)
-        res_out[it] = _max_abs(err)
-        for i in range(n_vars):
-            q_out[it, i] = q[i]
 
 
 @jit
@@ -301,8 +139,9 @@ def limb_motions(twists, coef, var, rows, q, rot_out, pos_out, tw_out):
 
 @jit
 def _rotvec(r00, r01, r02, r10, r11, r12, r20, r21, r22):
-    """:func:`_rotation_vector` of a rotation given by its nine entries: the rotation vector
-    (3 scalars, rad)."""
+    """log of a rotation given by its nine entries as a rotation vector (3 scalars, rad), as
+    :func:`model.robot.kinematics.rotation_vector` (angles below π; near π the axis from
+    (R + Rᵀ)/2 + 1)."""
     a0 = 0.5 * (r21 - r12)
     a1 = 0.5 * (r02 - r20)
     a2 = 0.5 * (r10 - r01)
@@ -329,16 +168,18 @@ def _rotvec(r00, r01, r02, r10, r11, r12, r20, r21, r22):
 @jit
 def limb_newton_segments(twists, seg_factor, seg_start, term_var, term_coef, seg_mirror, n_vars, rows, rot_t, tcp_t,
                          tcp_i, iterations, tol, q_out, res_out):
-    """:func:`limb_newton` with the limb's factors in *segments*: consecutive factors with the same
+    """Newton's method for one limb, its factors in *segments*: consecutive factors with the same
     home twist in every design turn as one, ``exp(ξ a) exp(ξ b) = exp(ξ (a + b))``, and share their
     current twist (a spatial parallelogram's last factors); written with the motion in scalars.
 
     seg_factor (ns,) a factor of each segment (its twist); seg_start (ns + 1,) each segment's
     terms ``term_var[t]``, ``term_coef[t]`` (its angle ``Σ coef q_var``, rad); seg_mirror (ns,)
     an earlier segment whose angle is exactly this one's negative (its sine negated and cosine
-    reused: a parallelogram's opposite turns), or −1; the other
-    arguments and outputs as :func:`limb_newton`'s.  The same iteration, step and stopping
-    rule; the sums in another order (results within rounding of it)."""
+    reused: a parallelogram's opposite turns), or −1.  twists (nd, nf, 6) at home; rows (m,) each
+    item's design; rot_t (m, 3, 3), tcp_t (m, 3) the platform's target orientation and TCP position;
+    tcp_i (m, 3) the TCP at home.  Writes q_out (m, n_vars) and res_out (m,): the largest error
+    component after the iteration (m or rad).  The iteration, step and stopping rule of the NumPy
+    reference; the sums in another order (results within rounding of it)."""
     m = rows.shape[0]
     ns = seg_factor.shape[0]
     cur = np.empty((ns, 6))
