@@ -215,7 +215,8 @@ def test_kernels_work_where_no_cache_can_be_written(tmp_path):
             "from model.robots import any_preset, as_description\n"
             "r = robot_stiffness(as_description(any_preset('delta-reference')))\n"
             "print(repr(float(r.kappa_t[0, 0])))\n")
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(blocker / "cache"), SMG_KERNELS="numba", PYTHONPATH=str(tmp_path))
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(blocker / "cache"), XDG_CACHE_HOME=str(blocker / "xdg"),
+               SMG_KERNELS="numba", PYTHONPATH=str(tmp_path))
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
                          timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
@@ -226,7 +227,35 @@ def test_kernels_work_where_no_cache_can_be_written(tmp_path):
     ref = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env_ref, capture_output=True, text=True,
                          timeout=300)
     assert abs(float(out.stdout) / float(ref.stdout) - 1) < 1e-12
-    assert not any((tmp_path / "model" / "kernels").glob("*.nbi"))
+    assert not any((tmp_path / "model" / "kernels").rglob("*.nbi"))
+
+
+def test_the_cache_is_keyed_on_every_kernel_file(tmp_path):
+    """The kernels' cache folder is named after all kernel sources: editing any kernel file (here one
+    whose functions others call) moves the cache to a new folder, so no compiled caller keeps a stale
+    copy of a callee from another file; the kernels' compiled code is written there."""
+    shutil.copytree(ROOT / "model", tmp_path / "model", ignore=shutil.ignore_patterns("__pycache__"))
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), SMG_KERNELS="numba", PYTHONPATH=str(tmp_path))
+    code = ("from model.kernels._jit import cache_folder\n"
+            "import numpy as np\n"
+            "from model.kernels.indices import indices_batch\n"
+            "indices_batch(np.eye(6)[None].copy(), np.empty((1, 4)))\n"
+            "print(cache_folder())\n")
+
+    def folder():
+        out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True,
+                             timeout=300)
+        assert out.returncode == 0, out.stderr[-2000:]
+        return Path(out.stdout.strip())
+
+    first = folder()
+    assert first.parent == tmp_path / "cache" and first.name.startswith("smg-kernels-")
+    assert any(first.rglob("indices.indices_batch-*.nbi"))
+    assert folder() == first
+    callee = tmp_path / "model" / "kernels" / "condensation.py"
+    callee.write_text(callee.read_text() + "\n# edited\n")
+    second = folder()
+    assert second != first and second.parent == first.parent
 
 
 def test_many_chunks_of_items_are_the_numpy_engine(monkeypatch):
