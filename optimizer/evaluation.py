@@ -14,16 +14,12 @@ results are identical.
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from model import evaluate_stiffness
 from model.smg.constructions import joint_masses
-from model.smg.dynamics import natural_frequencies
-from model.smg.evaluate import postures
-from model.smg.workspace import workspace_volume
+from model.smg.population import evaluate_population
 
 from .design_space import DesignSpace
 from .spec import OBJECTIVES, RunSpec
@@ -60,46 +56,30 @@ class Evaluation:
         )
 
 
-def _reduce(values, ok, mode):
-    """Min or mean over the evaluable cycle poses (NaN when none is: the design is then
-    infeasible through the cycle constraint)."""
-    vals = np.where(ok, values, np.nan)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        return np.nanmin(vals, axis=-1) if mode == "cycle_min" else np.nanmean(vals, axis=-1)
-
-
 def raw_values(spec: RunSpec, batch) -> dict:
-    """Natural objective values and constraint quantities of a DesignBatch (all usable)."""
-    n = len(batch)
+    """Natural objective values and constraint quantities of a DesignBatch (all usable), from one
+    population evaluation (:func:`model.smg.population.evaluate_population`)."""
     wanted = list(spec.objectives) + list(spec.constraints.limits)
     cycle_kappa = any(o.mode != "pose" and o.name.startswith("kappa") for o in wanted)
-    samples = spec.evaluation.samples
-    out = {}
-    pose = evaluate_stiffness(batch)
-    out["pose_ok"] = pose.ok[:, 0]
-    out["kappa_t_pose"], out["kappa_r_pose"] = pose.kappa_t[:, 0], pose.kappa_r[:, 0]
-    if cycle_kappa:
-        cyc = evaluate_stiffness(batch, cycle=samples)
-        out["cycle_ok_fraction"] = cyc.ok.mean(axis=-1)
-        for m in ("cycle_min", "cycle_mean"):
-            out[f"kappa_t_{m}"] = _reduce(cyc.kappa_t, cyc.ok, m)
-            out[f"kappa_r_{m}"] = _reduce(cyc.kappa_r, cyc.ok, m)
-    elif spec.constraints.cycle_reachable:  # reachability needs the kinematics only
-        out["cycle_ok_fraction"] = postures(batch, cycle=samples).ok.mean(axis=-1)
     modes = {o.mode for o in wanted if o.name == "frequency"}
     if spec.constraints.frequency_min_hz is not None:
         modes.add("pose")
-    if "pose" in modes:
-        out["frequency_pose"] = natural_frequencies(batch).frequencies_hz[:, 0, 0]
-    if modes - {"pose"}:
-        fc = natural_frequencies(batch, cycle=samples)
-        for m in modes - {"pose"}:
-            out[f"frequency_{m}"] = _reduce(fc.frequencies_hz[..., 0], fc.ok, m)
+    need_cycle = cycle_kappa or spec.constraints.cycle_reachable or bool(modes - {"pose"})
+    pv = evaluate_population(batch, cycle=spec.evaluation.samples if need_cycle else None,
+                             cycle_stiffness=cycle_kappa, frequency=sorted(modes))
+    out = {"pose_ok": pv.pose_ok, "kappa_t_pose": pv.pose["kappa_t"], "kappa_r_pose": pv.pose["kappa_r"]}
+    if cycle_kappa or spec.constraints.cycle_reachable:
+        out["cycle_ok_fraction"] = pv.cycle_ok_fraction
+    for m, vals in (("cycle_min", pv.cycle_min), ("cycle_mean", pv.cycle_mean)):
+        for k in ("kappa_t", "kappa_r"):
+            if k in vals:
+                out[f"{k}_{m}"] = vals[k]
+    for m, v in pv.frequency.items():
+        out[f"frequency_{m}"] = v
     b = batch.bodies.mass
     out["mass"] = 2 * np.sum(joint_masses(batch), axis=-1) + 2 * b[:, :3].sum(-1) + b[:, 3]
-    out["workspace"] = workspace_volume(batch.geometry)
-    out["n"] = n
+    out["workspace"] = pv.workspace
+    out["n"] = len(batch)
     return out
 
 
