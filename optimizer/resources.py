@@ -9,11 +9,11 @@ the estimate bounds the measurement without exceeding it fourfold):
 * NSGA-II itself (pymoo): its duplicate elimination builds offspring × offspring and
   offspring × population distance matrices and its survival sorts 2 × population
   individuals: about 18 bytes × population², taken as 24 bytes × population² + 16 MB;
-* one evaluation chunk (`evaluation.chunk` designs, or the population if smaller): per
-  design about 40–80 kB (decoding, the reference pose, the workspace), taken as 100 kB,
-  plus per design and cycle sample about 12 kB for cycle stiffness objectives (taken
-  16 kB), 25 kB for cycle frequency objectives (taken 32 kB) and 0.3 kB when only the
-  cycle's reachability is needed (taken 1 kB);
+* one evaluation chunk (`evaluation.chunk` designs, or the population if smaller), evaluated in
+  one compiled pass (`model.smg.population`) that keeps no per-pose matrices: per design a few kB
+  (decoding, the reference pose, the workspace), taken as 20 kB, plus per design and cycle sample
+  the cycle's poses and results, taken as 200 B for cycle stiffness objectives, 1 kB for cycle
+  frequency objectives and 100 B when only the cycle's reachability is needed;
 * the history and the checkpoints: about 2 kB per generation in memory, and a checkpoint of
   about 400 B per generation (its history) and 1 kB per individual, encoded with copies
   (taken 4 ×).
@@ -44,8 +44,8 @@ __all__ = ["ResourceEstimate", "estimate_resources"]
 
 MB = 1024 * 1024
 _PYMOO_FIXED, _PYMOO_PER_POP2 = 16 * MB, 24
-_PER_DESIGN = 100_000
-_PER_SAMPLE = {"kappa_cycle": 2_000, "frequency_cycle": 32_000, "reachability": 1_000}  # (compiled kernels)
+_PER_DESIGN = 20_000
+_PER_SAMPLE = {"kappa_cycle": 200, "frequency_cycle": 1_000, "reachability": 100}  # (compiled kernels)
 _HISTORY_PER_GENERATION, _CHECKPOINT_PER_GENERATION, _CHECKPOINT_PER_INDIVIDUAL = 2_000, 400, 1_000
 _SECONDS_PER_DESIGN = 3e-4
 _SECONDS_PER_SAMPLE = {"kappa_cycle": 5e-5, "frequency_cycle": 1.2e-4, "reachability": 2e-6}

@@ -220,20 +220,22 @@ class OptimizationRun:
                 on_checkpoint(self.state())
         return self.result()
 
-    def _front(self):
-        pop = self.algorithm.pop
-        F, G = pop.get("F"), pop.get("G")
+    def _front(self, arrays=None):
+        """The feasible non-dominated designs of the population (X, F), by the first objective;
+        arrays: the population's (X, F, G) when the caller has them."""
+        X, F, G = arrays if arrays is not None else self.algorithm.pop.get("X", "F", "G")
         feasible = np.all(G <= 0, axis=1)
         if not feasible.any():
-            return pop.get("X")[:0], F[:0]
-        X, F = pop.get("X")[feasible], F[feasible]
+            return X[:0], F[:0]
+        X, F = X[feasible], F[feasible]
         nd = NonDominatedSorting().do(F, only_non_dominated_front=True)
         order = np.lexsort(F[nd].T[::-1])
         idx = np.asarray(nd)[order]
         return X[idx], F[idx]
 
     def _record(self) -> dict:
-        X, F = self._front()
+        arrays = self.algorithm.pop.get("X", "F", "G")
+        X, F = self._front(arrays)
         hv = float(self._hv(F)) if len(F) else 0.0
         best = {}
         for j, o in enumerate(self.spec.objectives):
@@ -242,10 +244,9 @@ class OptimizationRun:
                 best[objective_column(self.spec, o)] = float(-OBJECTIVES[o.name][1] * F[:, j].min() * ref)
             else:
                 best[objective_column(self.spec, o)] = None
-        pop = self.algorithm.pop
         return {"generation": self.algorithm.n_gen - 1 if self.algorithm.n_gen else 0,
                 "evaluations": int(self.algorithm.evaluator.n_eval), "hypervolume": hv,
-                "non_dominated": int(len(F)), "feasible": int(np.sum(np.all(pop.get("G") <= 0, axis=1))),
+                "non_dominated": int(len(F)), "feasible": int(np.sum(np.all(arrays[2] <= 0, axis=1))),
                 "best": best, "elapsed_s": self.elapsed}
 
     # -- checkpoints ---------------------------------------------------------------------

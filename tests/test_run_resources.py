@@ -42,6 +42,7 @@ def test_the_memory_estimate_bounds_the_measured_peak(data):
 def test_the_estimate_names_what_to_lower():
     big_population = estimate_resources(resolve_spec({"preset": "thesis", "algorithm": {"population": 50_000}}))
     assert big_population.field == "algorithm.population" and big_population.memory_bytes > 50e9
-    many_samples = estimate_resources(resolve_spec({"preset": "thesis-cycle", "evaluation": {"samples": 10_000}}))
+    many_samples = estimate_resources(resolve_spec({"preset": "thesis-cycle", "algorithm": {"population": 1000},
+                                                    "evaluation": {"samples": 10_000, "chunk": 1000}}))
     assert many_samples.field == "evaluation.samples" and many_samples.memory_bytes > 1e9
     assert estimate_resources(resolve_spec({"preset": "thesis"})).memory_bytes < 200 * MB

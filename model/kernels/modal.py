@@ -256,6 +256,11 @@ def _dqds_lowest(d, e, n, k, out, q, ee, qh, eh, got):
             return False
     m = n
     found = 0
+    # Laguerre's sums G, H of the current m pivots (`have`) and of their leading m − 1 (`have_prev`,
+    # what remains when the bottom deflates), accumulated inside each transform
+    have = False
+    have_prev = False
+    gsum = hsum = gprev = hprev = 0.0
     for _it in range(40 * n):
         if found >= k and _lowest_verified(d, e, n, k, got, found, out):
             return True
@@ -270,52 +275,85 @@ def _dqds_lowest(d, e, n, k, out, q, ee, qh, eh, got):
             got[found] = sigma + q[m - 1]
             found += 1
             m -= 1
+            have, gsum, hsum = have_prev, gprev, hprev
+            have_prev = False
             continue
-        # Laguerre's step from 0 for det(T − x) (a lower bound of the least eigenvalue, cubic):
-        # the pivots q_j(x) of T − x and their derivatives at x = 0, G = −Σ q'/q = tr T⁻¹,
-        # H = Σ (q'/q)² − q''/q = tr T⁻²
-        inv = 1.0 / q[0]
-        d1 = -1.0
-        d2 = 0.0
-        gsum = -d1 * inv
-        hsum = d1 * d1 * inv * inv
-        for j in range(1, m):
-            r = ee[j - 1] * inv
-            d2 = r * (d2 - 2.0 * d1 * d1 * inv)
-            d1 = -1.0 + r * d1
-            inv = 1.0 / q[j]
-            gsum -= d1 * inv
-            hsum += d1 * d1 * inv * inv - d2 * inv
+        if not have:
+            gsum, hsum = _laguerre_sums(q, ee, m)
+        # Laguerre's step from 0 for det(T − x), a lower bound of the least eigenvalue (cubic)
         disc = (m - 1) * (m * hsum - gsum * gsum)
         tau = m / (gsum + np.sqrt(disc if disc > 0.0 else 0.0))
         if not tau > 0.0:
             tau = 0.0
         done = False
         for retry in range(4):
+            # the dqds transform to the pivots of T − τ, and the new pivots' Laguerre sums on the way
+            # (the recursion of :func:`_laguerre_sums`, one reciprocal per pivot serving both)
             dd = q[0] - tau
             good = True
+            inv = 0.0
+            d1 = -1.0
+            d2 = 0.0
+            g = 0.0
+            h = 0.0
             for i in range(m - 1):
                 qq = dd + ee[i]
                 if not qq > 0.0:
                     good = False
                     break
+                rq = 1.0 / qq
                 qh[i] = qq
-                t = q[i + 1] / qq
+                t = q[i + 1] * rq
                 eh[i] = ee[i] * t
                 dd = dd * t - tau
+                if i > 0:
+                    r = eh[i - 1] * inv
+                    d2 = r * (d2 - 2.0 * d1 * d1 * inv)
+                    d1 = -1.0 + r * d1
+                inv = rq
+                g -= d1 * inv
+                h += d1 * d1 * inv * inv - d2 * inv
             if good and dd > 0.0:
                 qh[m - 1] = dd
+                gprev, hprev = g, h
+                r = eh[m - 2] * inv
+                d2 = r * (d2 - 2.0 * d1 * d1 * inv)
+                d1 = -1.0 + r * d1
+                inv = 1.0 / dd
+                gsum = g - d1 * inv
+                hsum = h + d1 * d1 * inv * inv - d2 * inv
                 done = True
                 break
             tau = (0.999 if retry == 0 else 0.25) * tau if retry < 2 else 0.0
         if not done:
             return False
+        have = have_prev = True
         sigma += tau
         for i in range(m):
             q[i] = qh[i]
         for i in range(m - 1):
             ee[i] = eh[i]
     return False
+
+
+@jit
+def _laguerre_sums(q, ee, m):
+    """G = tr T⁻¹ and H = tr T⁻² of the tridiagonal whose LDLᵀ pivots are q[:m] with ee[:m − 1]
+    (the couplings e_i² / q_i): −Σ q_j'/q_j and Σ (q_j'/q_j)² − q_j''/q_j of the pivots q_j(x) of
+    T − x at x = 0, by their recursions."""
+    inv = 1.0 / q[0]
+    d1 = -1.0
+    d2 = 0.0
+    gsum = -d1 * inv
+    hsum = d1 * d1 * inv * inv
+    for j in range(1, m):
+        r = ee[j - 1] * inv
+        d2 = r * (d2 - 2.0 * d1 * d1 * inv)
+        d1 = -1.0 + r * d1
+        inv = 1.0 / q[j]
+        gsum -= d1 * inv
+        hsum += d1 * d1 * inv * inv - d2 * inv
+    return gsum, hsum
 
 
 @jit
