@@ -23,12 +23,27 @@ import time  # noqa: E402
 
 import numpy as np  # noqa: E402
 from pymoo.algorithms.moo.nsga2 import NSGA2  # noqa: E402
+from pymoo.core.problem import Problem  # noqa: E402
 from pymoo.operators.crossover.sbx import SBX  # noqa: E402
 from pymoo.operators.mutation.pm import PM  # noqa: E402
 from pymoo.optimize import minimize  # noqa: E402
 from pymoo.problems import get_problem  # noqa: E402
 
 from optimizer import OptimizationRun, resolve_spec  # noqa: E402
+
+
+class SameShape(Problem):
+    """A closed-form problem shaped like the thesis's (5 variables, 2 objectives, 3 inequality
+    constraints, some active): what pymoo's NSGA-II costs on such a problem when evaluating costs
+    nothing."""
+
+    def __init__(self):
+        super().__init__(n_var=5, n_obj=2, n_ieq_constr=3, xl=np.zeros(5), xu=np.ones(5))
+
+    def _evaluate(self, x, out, *args, **kwargs):
+        g = 1 + 9 * x[:, 1:].mean(axis=1)
+        out["F"] = np.column_stack([x[:, 0], g * (1 - np.sqrt(x[:, 0] / g))])
+        out["G"] = np.column_stack([0.2 - x[:, 1], x[:, 2] - 0.9, 0.1 - x[:, 0] * x[:, 3]])
 
 
 def main() -> int:
@@ -46,9 +61,16 @@ def main() -> int:
     spec = resolve_spec({"preset": "thesis", "algorithm": {"generations": g}})
     res = OptimizationRun(spec).run()
     ours = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    algo = NSGA2(pop_size=100, crossover=SBX(prob=0.8, eta=15), mutation=PM(prob=1.0, prob_var=0.05, eta=20),
+                 eliminate_duplicates=True)
+    minimize(SameShape(), algo, ("n_gen", g), seed=1, verbose=False)
+    shape = time.perf_counter() - t0
     print(f"pymoo NSGA-II on ZDT1, population 100, {g} generations : {zdt:7.2f} s")
+    print(f"pymoo NSGA-II on a closed-form problem of the thesis's shape (5 variables, 2 objectives, "
+          f"3 constraints): {shape:7.2f} s   ({shape / zdt:.2f} × ZDT1: pymoo's own cost of constraints)")
     print(f"thesis run (population 100, {g} generations)          : {ours:7.2f} s   ratio {ours / zdt:.2f} "
-          f"(goal ≤ 1.5); front {len(res.rows())} designs")
+          f"(goal ≤ 1.5); {ours / shape:.2f} × the same-shape problem; front {len(res.rows())} designs")
     t0 = time.perf_counter()
     spec = resolve_spec({"preset": "thesis-cycle", "algorithm": {"generations": args.cycle_generations}})
     OptimizationRun(spec).run()

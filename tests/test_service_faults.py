@@ -143,8 +143,8 @@ def test_workers_exit_mid_generation_when_their_server_is_killed(tmp_path):
     """Generations of several seconds: the orphaned workers do not wait for the end of one."""
     url = f"sqlite:///{tmp_path / 'runs.sqlite'}"
     store = open_store(url)
-    spec = resolve_spec({"preset": "thesis", "algorithm": {"population": 300, "generations": 50, "seed": 1},
-                         "evaluation": {"samples": 96},
+    spec = resolve_spec({"preset": "thesis", "algorithm": {"population": 1000, "generations": 50, "seed": 1},
+                         "evaluation": {"samples": 300},
                          "objectives": [{"name": "frequency", "mode": "cycle_min"}, {"name": "mass"}]})
     run = store.create_run(spec.model_dump(mode="json"), "slow", spec.algorithm.generations)
     with served(url, 1, tmp_path, lease_seconds=3.0) as (_base, proc):

@@ -100,7 +100,7 @@ def test_routes_that_do_not_exist_answer_in_the_documented_shape(service):
     ({"algorithm": {"population": 100_000, "generations": 1}}, "algorithm.population"),
     ({"preset": "thesis-cycle", "evaluation": {"samples": 10_000, "chunk": 2_000},
       "algorithm": {"population": 2_000}}, "evaluation.samples"),
-    ({"preset": "thesis", "evaluation": {"chunk": 100_000, "samples": 200}, "algorithm": {"population": 5_000,
+    ({"preset": "thesis", "evaluation": {"chunk": 100_000, "samples": 1_000}, "algorithm": {"population": 20_000,
       "generations": 1}, "objectives": [{"name": "frequency", "mode": "cycle_min"}]}, "evaluation.samples"),
 ])
 def test_a_run_too_large_for_a_worker_is_refused_at_submission(service, patch, field):

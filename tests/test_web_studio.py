@@ -359,8 +359,10 @@ def test_the_convergence_plot_grows_while_the_run_runs(chrome, studio, tmp_path)
     from selenium.webdriver.common.by import By
 
     base, store, _ = studio
+    # generations of tens of ms (the cycle's reachability at 10 000 instants), so that it runs while watched
     status, created = _api(base, "POST", "/runs", {"preset": "thesis", "name": "studio-live",
-                                                   "algorithm": {"population": 16, "generations": 400, "seed": 3}})
+                                                   "algorithm": {"population": 16, "generations": 400, "seed": 3},
+                                                   "evaluation": {"samples": 10_000}})
     assert status == 201, created
     run_id = created["id"]
     driver, wait = _open(chrome, base)

@@ -142,7 +142,9 @@ class DesignBatch:
     angles (nd, 2 limbs, 2 joints) rad; theta_ref: joint angles at the reference pose
     (nd, 2, 4); valid (nd,) and reason (nd,) ('' when valid).  unit_art: when every design
     shares one construction scaled to its lengths (`from_thesis_vectors`), the (proximal,
-    distal) articulated members at unit length (1, M, 12, 12) that k_art scales, else None.
+    distal) articulated members at unit length (1, M, 12, 12) that k_art scales, and unit_local
+    the members' own 12×12s at unit length, else None; members and k_art are then built on first
+    use (the compiled path never needs them).
     """
 
     names: list[str]
@@ -150,17 +152,36 @@ class DesignBatch:
     rotation_ratio: np.ndarray
     reference_pose: np.ndarray
     constructions: tuple[JointConstruction, JointConstruction]
-    members: tuple[PiJointMembers, PiJointMembers]
-    k_art: tuple[np.ndarray, np.ndarray]
+    _members: tuple[PiJointMembers, PiJointMembers] | None
+    _k_art: tuple[np.ndarray, np.ndarray] | None
     alpha: np.ndarray
     theta_ref: np.ndarray
     valid: np.ndarray
     reason: np.ndarray
     bodies: BodyArrays
     unit_art: tuple[np.ndarray, np.ndarray] | None = None
+    unit_local: tuple[np.ndarray, np.ndarray] | None = None
 
     def __len__(self) -> int:
         return len(self.names)
+
+    @cached_property
+    def members(self) -> tuple[PiJointMembers, PiJointMembers]:
+        """(proximal, distal) members, built on first use from the shared unit-length construction
+        when the batch has one (the compiled kernels need only `kernel_arrays`)."""
+        if self._members is not None:
+            return self._members
+        lengths = (self.geometry.l2, self.geometry.l3)
+        return tuple(c.members(length, u) for c, length, u in zip(self.constructions, lengths, self.unit_local))
+
+    @cached_property
+    def k_art(self) -> tuple[np.ndarray, np.ndarray]:
+        """(proximal, distal) articulated member 12×12s (nd, M, 12, 12), scaled on first use from
+        `unit_art` when the batch has one."""
+        if self._k_art is not None:
+            return self._k_art
+        lengths = (self.geometry.l2, self.geometry.l3)
+        return tuple(length_scaling(np.asarray(length))[:, None] * u for u, length in zip(self.unit_art, lengths))
 
     @property
     def mass_per_length(self) -> tuple[np.ndarray, np.ndarray]:
@@ -242,9 +263,8 @@ class DesignBatch:
         if unit is None:
             members = tuple(c.members(length) for c, length in zip(constructions, lengths))
             k_art = tuple(articulated_members(m) for m in members)
-        else:
-            members = tuple(c.members(length, u[0]) for c, length, u in zip(constructions, lengths, unit))
-            k_art = tuple(length_scaling(np.asarray(length))[:, None] * u[1] for u, length in zip(unit, lengths))
+        else:  # built on first use (`members`, `k_art`) from the unit-length construction
+            members = k_art = None
         theta_ref, reach = inverse_kinematics(g, ref)
         reason = np.array(reason, dtype=object)
         for j, limb in enumerate(LIMBS):
@@ -260,7 +280,8 @@ class DesignBatch:
                 reason[flat[:, j, k] & (reason == "")] = msg
         return cls(names, g, np.asarray(rotation_ratio, dtype=float), np.asarray(ref, dtype=float), constructions,
                    members, k_art, alpha, theta_ref, reason == "", reason, bodies,
-                   None if unit is None else tuple(np.asarray(u[1]) for u in unit))
+                   None if unit is None else tuple(np.asarray(u[1]) for u in unit),
+                   None if unit is None else tuple(np.asarray(u[0]) for u in unit))
 
     @cached_property
     def kernel_arrays(self) -> tuple[np.ndarray, ...]:
@@ -277,11 +298,11 @@ class DesignBatch:
         geo = np.column_stack(cols + [self.alpha.reshape(nd, 4), self.valid.astype(float)])
         out = [np.ascontiguousarray(geo)]
         shared = self.unit_art is not None
-        for kind, (k_art, m) in enumerate(zip(self.k_art, self.members)):
+        for kind, c in enumerate(self.constructions):  # the members' placement is the construction's
             mem = np.stack(np.broadcast_arrays(
-                np.asarray(m.line, dtype=float) * 0.5 * np.asarray(m.spacing, dtype=float)[:, None],
-                np.asarray(m.offset, dtype=float), np.asarray(m.active, dtype=float)), axis=-1)
-            kart = self.unit_art[kind] if shared else k_art
+                np.asarray(c.line, dtype=float) * 0.5 * np.asarray(c.spacing, dtype=float)[:, None],
+                np.asarray(c.offset, dtype=float), np.asarray(c.active, dtype=float)), axis=-1)
+            kart = self.unit_art[kind] if shared else self.k_art[kind]
             out += [np.ascontiguousarray(kart, dtype=float), np.ascontiguousarray(mem)]
         lengths = np.column_stack([geo[:, 3], geo[:, 4]]) if shared else np.full((nd, 2), np.nan)
         out.append(np.ascontiguousarray(lengths))
@@ -309,12 +330,13 @@ class DesignBatch:
             self.rotation_ratio[idx],
             self.reference_pose[idx],
             tuple(c.take(idx) for c in self.constructions),
-            tuple(m.take(idx) for m in self.members),
-            tuple(k[idx] for k in self.k_art),
+            None if self._members is None else tuple(m.take(idx) for m in self._members),
+            None if self._k_art is None else tuple(k[idx] for k in self._k_art),
             self.alpha[idx],
             self.theta_ref[idx],
             self.valid[idx],
             self.reason[idx],
             self.bodies.take(idx),
             self.unit_art,
+            self.unit_local,
         )
