@@ -2,9 +2,10 @@
 reference pose, the test cycle's postures (reachability, or with `cycle_stiffness` the 6×6 and
 indices at every cycle pose, reduced to their least and mean values over the evaluable poses) and
 the workspace volume, from the batch packed once (:attr:`model.smg.batch.DesignBatch.kernel_arrays`).
-The same computations as the separate calls it replaces (:func:`model.kernels.smg.stiffness_item`,
-:func:`model.kernels.indices.indices_one`, :func:`model.kernels.workspace.workspace_item`), which
-the tests compare it with; status codes as :mod:`model.kernels.smg`'s."""
+The same computations as the separate calls it replaces (:func:`model.kernels.smg.smg_stiffness_batch`
+on each design's poses, :func:`model.kernels.smg.posture_item`, :func:`model.kernels.indices.indices_one`,
+:func:`model.kernels.workspace.workspace_item`), which the tests compare it with; status codes as
+:mod:`model.kernels.smg`'s."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import numpy as np
 
 from ._jit import jit
 from .indices import indices_one
-from .smg import item_scratch, posture_item, stiffness_item
+from .smg import posture_item, smg_stiffness_batch
 from .workspace import workspace_item
 
 __all__ = ["smg_population_batch"]
@@ -29,33 +30,42 @@ def smg_population_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, ref_poses, 
     without `cycle_stiffness`); volume (nd,) m³."""
     nd = geo.shape[0]
     nc = cycle_poses.shape[1]
-    scratch = item_scratch()
+    width = 1 + (nc if cycle_stiffness else 0)  # the reference pose, then the cycle's
+    poses = np.empty((1, width, 4))
+    k = np.empty((1, width, 6, 6))
+    theta = np.empty((1, width, 2, 4))
+    shear = np.empty((1, width, 2, 2))
+    margin = np.empty((1, width))
+    code = np.empty((1, width), dtype=np.int64)
     th = np.empty((2, 4))
-    shear = np.empty((2, 2))
-    ko = np.empty((6, 6))
+    sh = np.empty((2, 2))
     s4 = np.empty(4)
     for d in range(nd):
         g = geo[d]
         dk = 0 if kart_p.shape[0] == 1 else d
-        code, _ = stiffness_item(g, kart_p[dk], mem_p[d], kart_d[dk], mem_d[d], lengths[d, 0], lengths[d, 1],
-                                 ref_poses[d], th, shear, ko, scratch)
-        ref_code[d] = code
-        indices_one(ko, ref_scal[d])
+        for i in range(4):
+            poses[0, 0, i] = ref_poses[d, i]
+        for ip in range(width - 1):
+            for i in range(4):
+                poses[0, 1 + ip, i] = cycle_poses[d, ip, i]
+        smg_stiffness_batch(geo[d:d + 1], kart_p[dk:dk + 1], mem_p[d:d + 1], kart_d[dk:dk + 1], mem_d[d:d + 1],
+                            lengths[d:d + 1], poses, k, theta, shear, margin, code)
+        ref_code[d] = code[0, 0]
+        indices_one(k[0, 0], ref_scal[d])
         count = 0
         for i in range(4):
             cycle_scal[d, 0, i] = np.inf
             cycle_scal[d, 1, i] = 0.0
         for ip in range(nc):
             if cycle_stiffness:
-                c, _ = stiffness_item(g, kart_p[dk], mem_p[d], kart_d[dk], mem_d[d], lengths[d, 0], lengths[d, 1],
-                                      cycle_poses[d, ip], th, shear, ko, scratch)
+                c = code[0, 1 + ip]
                 if c == 0:
-                    indices_one(ko, s4)
+                    indices_one(k[0, 1 + ip], s4)
                     for i in range(4):
                         cycle_scal[d, 0, i] = min(cycle_scal[d, 0, i], s4[i])
                         cycle_scal[d, 1, i] += s4[i]
             else:
-                c = posture_item(g, cycle_poses[d, ip], th, shear)
+                c = posture_item(g, cycle_poses[d, ip], th, sh)
             if c == 0:
                 count += 1
         cycle_ok[d] = count / nc if nc else np.nan

@@ -30,8 +30,7 @@ import numpy as np
 
 from ._jit import jit
 
-__all__ = ["smg_stiffness_batch", "stiffness_item", "posture_item", "item_scratch", "GEO_FIELDS", "STATUS_OK",
-           "STATUS_DESIGN", "STATUS_UNREACHABLE",
+__all__ = ["smg_stiffness_batch", "posture_item", "GEO_FIELDS", "STATUS_OK", "STATUS_DESIGN", "STATUS_UNREACHABLE",
            "STATUS_FLAT", "STATUS_SINGULAR"]
 
 #: the per-design row of `geo`: the §4 lengths, α (limb I prox, dist, limb II prox, dist), valid
@@ -272,71 +271,6 @@ def posture_item(g, pose, th, shear):
 
 
 @jit
-def item_scratch():
-    """The scratch arrays of :func:`stiffness_item` (allocated once per batch)."""
-    return (np.empty((12, 12)), np.empty((12, 12)), np.empty((12, 12)), np.empty((6, 6)), np.empty((6, 6)),
-            np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty((6, 6)), np.empty(6), np.empty(12))
-
-
-@jit
-def stiffness_item(g, kart_p, mem_p, kart_d, mem_d, len_p, len_d, pose, th, shear, ko, scratch):
-    """One design-pose: th (2, 4) the joint angles, shear (2, 2) deg, ko (6, 6) the 6×6 at P (NaN
-    unless ok) for geo row g, the design's Π-joint members (kart_* (M, 12, 12), mem_* (M, 3), len_*
-    their length or NaN as in :func:`smg_stiffness_batch`) and pose (4,); scratch
-    :func:`item_scratch`.
-    Returns (status code, singularity margin in degrees)."""
-    work, buf, kd, kp, e, x, kw, kl, kt, v6, dv = scratch
-    code = posture_item(g, pose, th, shear)
-    margin = _margin_deg(th, pose[3])
-    if code == 0:
-        for i in range(6):
-            for jj in range(6):
-                kt[i, jj] = 0.0
-        l0, l1, a1, l2, l3 = g[0], g[1], g[2], g[3], g[4]
-        for j in range(2):
-            t1, t2, t3 = th[j, 0], th[j, 1], th[j, 2]
-            _pi_joint_limb(kart_p, mem_p, t2 - g[9 + 2 * j], t2, True, len_p, dv, buf, work, kp)
-            _pi_joint_limb(kart_d, mem_d, t3 - g[10 + 2 * j], t3, False, len_d, dv, buf, work, kd)
-            c1, s1 = np.cos(t1), np.sin(t1)
-            px = pose[0] - (0.0 if j == 0 else l0)
-            py, pz = pose[1], pose[2]
-            lx, ly = c1 * px + s1 * py, -s1 * px + c1 * py  # P in the limb frame
-            ox = l1 + l2 * np.cos(t2) + l3 * np.cos(t3)
-            oz = a1 + l2 * np.sin(t2) + l3 * np.sin(t3)
-            w = 0.0 if j == 0 else g[5]
-            if not _limb_condense(kp, kd, ox, oz, w, lx, ly, pz, e, x, kw, v6, kl):
-                code = STATUS_SINGULAR
-                break
-            for b in range(2):  # to F0: rows then columns, R_z(θ1)
-                i = 3 * b
-                for jj in range(6):
-                    v0, v1 = kl[i, jj], kl[i + 1, jj]
-                    kl[i, jj] = c1 * v0 - s1 * v1
-                    kl[i + 1, jj] = s1 * v0 + c1 * v1
-            for b in range(2):
-                jj = 3 * b
-                for i in range(6):
-                    v0, v1 = kl[i, jj], kl[i, jj + 1]
-                    kl[i, jj] = c1 * v0 - s1 * v1
-                    kl[i, jj + 1] = s1 * v0 + c1 * v1
-            for i in range(6):
-                for jj in range(6):
-                    kt[i, jj] += kl[i, jj]
-    if code == 0:
-        for i in range(6):
-            for jj in range(6):
-                v = 0.5 * (kt[i, jj] + kt[jj, i])
-                if not np.isfinite(v):
-                    code = STATUS_SINGULAR
-                ko[i, jj] = v
-    if code != 0:
-        for i in range(6):
-            for jj in range(6):
-                ko[i, jj] = np.nan
-    return code, margin
-
-
-@jit
 def smg_stiffness_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, poses, k_out, theta_out, shear_out, margin_out,
                         code_out):
     """The SMG's 6×6 at P and indices for nd designs × npose poses.
@@ -351,12 +285,70 @@ def smg_stiffness_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, poses, k_out
     nd = geo.shape[0]
     npose = poses.shape[1]
     shared = poses.shape[0] == 1
-    scratch = item_scratch()
+    work = np.empty((12, 12))
+    kp = np.empty((6, 6))
+    kd = np.empty((12, 12))
+    e = np.empty((6, 6))
+    x = np.empty((6, 6))
+    kw = np.empty((6, 6))
+    kl = np.empty((6, 6))
+    kt = np.zeros((6, 6))
+    v6 = np.empty(6)
+    buf = np.empty((12, 12))
+    dv = np.empty(12)
     for d in range(nd):
-        dk = 0 if kart_p.shape[0] == 1 else d
+        g = geo[d]
         for ip in range(npose):
-            code, margin = stiffness_item(geo[d], kart_p[dk], mem_p[d], kart_d[dk], mem_d[d], lengths[d, 0],
-                                          lengths[d, 1], poses[0 if shared else d, ip], theta_out[d, ip],
-                                          shear_out[d, ip], k_out[d, ip], scratch)
-            margin_out[d, ip] = margin
+            pose = poses[0 if shared else d, ip]
+            th = theta_out[d, ip]
+            code = posture_item(g, pose, th, shear_out[d, ip])
+            margin_out[d, ip] = _margin_deg(th, pose[3])
+            ko = k_out[d, ip]
+            if code == 0:
+                for i in range(6):
+                    for jj in range(6):
+                        kt[i, jj] = 0.0
+                l0, l1, a1, l2, l3 = g[0], g[1], g[2], g[3], g[4]
+                for j in range(2):
+                    t1, t2, t3 = th[j, 0], th[j, 1], th[j, 2]
+                    dk = 0 if kart_p.shape[0] == 1 else d
+                    _pi_joint_limb(kart_p[dk], mem_p[d], t2 - g[9 + 2 * j], t2, True, lengths[d, 0], dv, buf, work, kp)
+                    _pi_joint_limb(kart_d[dk], mem_d[d], t3 - g[10 + 2 * j], t3, False, lengths[d, 1], dv, buf,
+                                   work, kd)
+                    c1, s1 = np.cos(t1), np.sin(t1)
+                    px = pose[0] - (0.0 if j == 0 else l0)
+                    py, pz = pose[1], pose[2]
+                    lx, ly = c1 * px + s1 * py, -s1 * px + c1 * py  # P in the limb frame
+                    ox = l1 + l2 * np.cos(t2) + l3 * np.cos(t3)
+                    oz = a1 + l2 * np.sin(t2) + l3 * np.sin(t3)
+                    w = 0.0 if j == 0 else g[5]
+                    if not _limb_condense(kp, kd, ox, oz, w, lx, ly, pz, e, x, kw, v6, kl):
+                        code = STATUS_SINGULAR
+                        break
+                    for b in range(2):  # to F0: rows then columns, R_z(θ1)
+                        i = 3 * b
+                        for jj in range(6):
+                            v0, v1 = kl[i, jj], kl[i + 1, jj]
+                            kl[i, jj] = c1 * v0 - s1 * v1
+                            kl[i + 1, jj] = s1 * v0 + c1 * v1
+                    for b in range(2):
+                        jj = 3 * b
+                        for i in range(6):
+                            v0, v1 = kl[i, jj], kl[i, jj + 1]
+                            kl[i, jj] = c1 * v0 - s1 * v1
+                            kl[i, jj + 1] = s1 * v0 + c1 * v1
+                    for i in range(6):
+                        for jj in range(6):
+                            kt[i, jj] += kl[i, jj]
+            if code == 0:
+                for i in range(6):
+                    for jj in range(6):
+                        v = 0.5 * (kt[i, jj] + kt[jj, i])
+                        if not np.isfinite(v):
+                            code = STATUS_SINGULAR
+                        ko[i, jj] = v
+            if code != 0:
+                for i in range(6):
+                    for jj in range(6):
+                        ko[i, jj] = np.nan
             code_out[d, ip] = code
