@@ -15,6 +15,9 @@ from .screws import transfer
 __all__ = ["rigid_body_inertia", "point_mass_inertia", "generalized_eigh", "frame_inertia", "squared_frequencies",
            "FrequencyResult"]
 
+#: a direction whose μ = 1/ω² is below this fraction of the largest is massless (ω = +inf)
+MASSLESS_TOL = 1e-12
+
 
 @dataclass(frozen=True)
 class FrequencyResult:
@@ -79,4 +82,4 @@ def squared_frequencies(k, m) -> np.ndarray:
     mu = np.linalg.eigvalsh(0.5 * (a + np.swapaxes(a, -1, -2)))[..., ::-1]  # largest μ: lowest ω
     top = np.max(np.abs(mu), axis=-1, keepdims=True)
     with np.errstate(divide="ignore"):
-        return np.where(mu > 1e-12 * top, 1.0 / np.where(mu > 0, mu, 1.0), np.inf)
+        return np.where(mu > MASSLESS_TOL * top, 1.0 / np.where(mu > 0, mu, 1.0), np.inf)

@@ -227,10 +227,9 @@ def test_rigid_body_inertia_matches():
 
 
 def test_kernel_constants_match_the_model():
-    from model.delta.kinematics import REACH_TOL
-    from model.kernels import smg as smg_kernels
+    from model.inertia import MASSLESS_TOL
 
-    assert modal.REACH_TOL == REACH_TOL and modal.FLATTENED_TOL == smg_kernels.FLATTENED_TOL
+    assert modal.MASSLESS_TOL == MASSLESS_TOL
 
 
 def test_pencil_solver_split_and_repeated_spectra():

@@ -16,8 +16,9 @@ which the tests compare them with (1e-9 relative):
   inertias ``Wᵀ diag(I_c, m 1) W`` and with `lumped` half of each member's mass as a point mass at
   each moving end.  Coordinates: the SADs [θ; δ] of elbow 1..3 (at E_k) and the platform (at P).
 
-The helpers are copies of :mod:`model.kernels.delta`'s (a compiled function that calls one in another
-file would keep a stale copy of it in numba's cache).  Status codes: 0 ok, 1 out of reach, 2 singular
+The inverse kinematics, the beams and the Π-joints are :mod:`model.kernels.delta`'s and
+:mod:`model.kernels.smg`'s (the kernels' cache is keyed on every kernel file, so no copy goes stale).
+Status codes: 0 ok, 1 out of reach, 2 singular
 stiffness (K not finite or not positive definite; M not positive definite in the SMG's pencil).
 Units SI, rotations first.
 """
@@ -27,6 +28,10 @@ from __future__ import annotations
 import numpy as np
 
 from ._jit import jit
+from .delta import _beam_local
+from .delta import _ik as _delta_ik
+from .smg import FLATTENED_TOL, _pi_joint_limb
+from .smg import _ik as _smg_ik
 
 __all__ = ["pencil_lowest_batch", "delta_modal_batch", "smg_modal_batch", "DMASS_FIELDS", "MASSLESS_TOL"]
 
@@ -36,7 +41,6 @@ DMASS_FIELDS = ("elbow_mass", "elbow_com_x", "elbow_com_y", "elbow_com_z", "elbo
                 "platform_mass", "platform_com_x", "platform_com_y", "platform_com_z", "platform_ixx",
                 "platform_iyy", "platform_izz", "arm_mass", "bar_mass")
 MASSLESS_TOL = 1e-12  # = the threshold of model.inertia.squared_frequencies
-REACH_TOL = 1e-9  # = model.delta.kinematics.REACH_TOL
 _TWO_PI = 2.0 * np.pi
 _EPS = 2.220446049250313e-16
 
@@ -466,59 +470,6 @@ def pencil_lowest_batch(k, m, reciprocal, lam_out, code_out):
 
 
 @jit
-def _delta_ik(g, p, u, theta):
-    """θ (3,) for TCP position p (3,) (NaN if out of reach); returns whether reachable (a copy
-    of :func:`model.kernels.delta._ik`)."""
-    big_r, la, lb, r, h = g[0], g[1], g[2], g[4], g[5]
-    pcx, pcy, pcz = p[0], p[1], p[2] - h
-    ok = True
-    for k in range(3):
-        dx = (pcx + r * u[k, 0]) - big_r * u[k, 0]
-        dy = (pcy + r * u[k, 1]) - big_r * u[k, 1]
-        dz = (pcz + r * u[k, 2]) - big_r * u[k, 2]
-        a = dx * u[k, 0] + dy * u[k, 1] + dz * u[k, 2]
-        c = dz
-        rho = np.hypot(a, c)
-        kk = (dx * dx + dy * dy + dz * dz + la * la - lb * lb) / (2 * la)
-        ratio = kk / rho if rho != 0.0 else (np.nan if kk == 0.0 else np.inf * kk)
-        if not abs(ratio) < 1 - REACH_TOL:
-            ok = False
-        rc = min(max(ratio, -1.0), 1.0) if ratio == ratio else ratio
-        t = np.arctan2(c, a) - np.arccos(rc) + np.pi
-        m = np.fmod(t, _TWO_PI)
-        if m < 0.0:
-            m += _TWO_PI
-        theta[k] = m - np.pi
-    return ok
-
-
-@jit
-def _beam_local(L, ea, gj, ei_y, ei_z, kl):
-    """The Euler–Bernoulli 12×12 (3.12)–(3.14) in the member frame (a copy of
-    :func:`model.kernels.delta._beam_local`)."""
-    for i in range(12):
-        for j in range(12):
-            kl[i, j] = 0.0
-    ax = ea / L
-    to = gj / L
-    z12, z6, z4, z2 = 12 * ei_z / L**3, 6 * ei_z / L**2, 4 * ei_z / L, 2 * ei_z / L
-    y12, y6, y4, y2 = 12 * ei_y / L**3, 6 * ei_y / L**2, 4 * ei_y / L, 2 * ei_y / L
-    kl[3, 3], kl[3, 9], kl[9, 9] = ax, -ax, ax
-    kl[0, 0], kl[0, 6], kl[6, 6] = to, -to, to
-    kl[4, 4], kl[4, 2], kl[4, 10], kl[4, 8] = z12, z6, -z12, z6
-    kl[2, 2], kl[2, 10], kl[2, 8] = z4, -z6, z2
-    kl[10, 10], kl[10, 8], kl[8, 8] = z12, -z6, z4
-    kl[5, 5], kl[5, 1], kl[5, 11], kl[5, 7] = y12, -y6, -y12, -y6
-    kl[1, 1], kl[1, 11], kl[1, 7] = y4, y6, y2
-    kl[11, 11], kl[11, 7], kl[7, 7] = y12, y6, y4
-    for i in range(12):
-        for j in range(i + 1, 12):
-            v = kl[i, j] if kl[i, j] != 0.0 else kl[j, i]
-            kl[i, j] = v
-            kl[j, i] = v
-
-
-@jit
 def _add_inertia(mm, o, mass, c0, c1, c2, rot, i0, i1, i2):
     """mm[o:o+6, o:o+6] += ``Wᵀ diag(I_c, m 1) W`` (W the transfer to the COM at offset c from the
     reference point), I_c = R diag(i) Rᵀ with rot (3, 3) the principal axes as columns."""
@@ -693,130 +644,7 @@ def delta_modal_batch(dgeo, dmass, u, t, poses, lumped, lam_out, code_out, mdiag
             code_out[d, ip] = code
 
 
-# ---- the SMG: copies of model.kernels.smg's inverse kinematics and Π-joint (the cache note above) ----
-
-FLATTENED_TOL = 1e-3  # = model.kernels.smg.FLATTENED_TOL
-
-
-@jit
-def _smg_wrap(a):
-    """π − mod(π − a, 2π) with NumPy's (floored) modulo."""
-    t = np.pi - a
-    m = np.fmod(t, _TWO_PI)
-    if m != 0.0 and m < 0.0:
-        m += _TWO_PI
-    return np.pi - m
-
-
-@jit
-def _smg_ik(geo, pose, theta):
-    """theta (2, 4) for one pose (4,); returns (limb I reachable, limb II reachable)."""
-    l0, l1, a1, l2, l3, w_ii, a_ii, a_i, h = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5], geo[6], geo[7], geo[8]
-    phi = pose[3]
-    mx, my = np.cos(phi), np.sin(phi)
-    tx, ty, tz = pose[0], pose[1], pose[2] - h
-    r0 = False
-    r1 = False
-    for j in range(2):
-        arm = -a_i if j == 0 else a_ii
-        ax, ay, az = tx + arm * mx, ty + arm * my, tz
-        dx = ax - (0.0 if j == 0 else l0)
-        dy = ay
-        rho = np.hypot(dx, dy)
-        t1 = np.arctan2(dy, dx)
-        w = 0.0 if j == 0 else w_ii
-        r = rho - l1 - w
-        v = az - a1
-        c = (r * r + v * v - l2 * l2 - l3 * l3) / (2 * l2 * l3)
-        ok = np.isfinite(c) and abs(c) < 1.0 - 1e-12 and rho > 1e-12
-        if j == 0:
-            r0 = ok
-        else:
-            r1 = ok
-        if ok:
-            big_d = np.arccos(c)
-            t2 = np.arctan2(v, r) + np.arctan2(l3 * np.sin(big_d), l2 + l3 * np.cos(big_d))
-            theta[j, 0] = t1
-            theta[j, 1] = t2
-            theta[j, 2] = t2 - big_d
-            theta[j, 3] = _smg_wrap(phi - t1 + (0.0 if j == 0 else np.pi))
-        else:
-            for i in range(4):
-                theta[j, i] = np.nan
-    return r0, r1
-
-
-@jit
-def _pi_joint_limb(kart, mem, psi, link, grounded, length, dv, buf, work, out):
-    """One Π-joint in the limb frame at short-side angle ψ (rad) and link angle θ (rad).
-
-    kart (M, 12, 12) articulated members in the joint frame; mem (M, 3) rows [ℓ s/2, b, active];
-    grounded: only body 2's 6×6 (body 1 held), referred to c2; length: the member length L (m)
-    by which to scale kart given at unit length (`model.members.properties.length_scaling`:
-    K(L) = D K(1) D, d = L^-1/2 for rotations and the axial displacement, L^-3/2 for the two
-    transverse ones), NaN when kart is at its length.  out (n, n), n = 6 or 12; dv (12,), buf,
-    work (12, 12) scratch.  Joint frame → limb frame: R = [d, n × d, n] = [[c, s, 0], [0, 0, 1], [s, −c, 0]]."""
-    n = 6 if grounded else 12
-    off = 6 if grounded else 0
-    for i in range(n):
-        for j in range(n):
-            out[i, j] = 0.0
-    cq, sq = np.cos(psi), np.sin(psi)
-    ne = n // 6
-    scaled = length == length
-    if scaled:
-        r_, t_ = length ** -0.5, length ** -1.5
-        for i in range(12):
-            dv[i] = t_ if i % 6 == 4 or i % 6 == 5 else r_
-    for m in range(kart.shape[0]):
-        if mem[m, 2] == 0.0:
-            continue
-        if scaled:
-            for i in range(off, 12):
-                for j in range(off, 12):
-                    buf[i, j] = (dv[i] * dv[j]) * kart[m, i, j]
-            km = buf
-        else:
-            km = kart[m]
-        r0, r1, r2 = mem[m, 0] * cq, mem[m, 0] * sq, mem[m, 1]
-        # K T into work: each θ column gains r × its δ column (3.10)
-        for i in range(n):
-            ki = km[off + i]
-            for e in range(ne):
-                b = 6 * e
-                y0, y1, y2 = ki[off + b + 3], ki[off + b + 4], ki[off + b + 5]
-                work[i, b] = ki[off + b] + r1 * y2 - r2 * y1
-                work[i, b + 1] = ki[off + b + 1] + r2 * y0 - r0 * y2
-                work[i, b + 2] = ki[off + b + 2] + r0 * y1 - r1 * y0
-                work[i, b + 3] = y0
-                work[i, b + 4] = y1
-                work[i, b + 5] = y2
-        # out += Tᵀ (K T): each θ row gains r × its δ row
-        for e in range(ne):
-            b = 6 * e
-            for j in range(n):
-                z0, z1, z2 = work[b + 3, j], work[b + 4, j], work[b + 5, j]
-                out[b, j] += work[b, j] + r1 * z2 - r2 * z1
-                out[b + 1, j] += work[b + 1, j] + r2 * z0 - r0 * z2
-                out[b + 2, j] += work[b + 2, j] + r0 * z1 - r1 * z0
-                out[b + 3, j] += z0
-                out[b + 4, j] += z1
-                out[b + 5, j] += z2
-    c, s = np.cos(link), np.sin(link)
-    for b in range(n // 3):  # rows: D K
-        i = 3 * b
-        for j in range(n):
-            v0, v1, v2 = out[i, j], out[i + 1, j], out[i + 2, j]
-            out[i, j] = c * v0 + s * v1
-            out[i + 1, j] = v2
-            out[i + 2, j] = s * v0 - c * v1
-    for b in range(n // 3):  # columns: (D K) Dᵀ
-        j = 3 * b
-        for i in range(n):
-            v0, v1, v2 = out[i, j], out[i, j + 1], out[i, j + 2]
-            out[i, j] = c * v0 + s * v1
-            out[i, j + 1] = v2
-            out[i, j + 2] = s * v0 - c * v1
+# ---- the SMG ----
 
 
 @jit
