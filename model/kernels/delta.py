@@ -90,6 +90,32 @@ def _beam_local(L, ea, gj, ei_y, ei_z, kl):
 
 
 @jit
+def shaft_coupling(kl, rot, z0, z1, z2, w, cpl):
+    """The arm's coupling to a compliant actuator's shaft angle γ: with s = [t; 0] the shaft's twist
+    at B (t = (z0, z1, z2) the motor axis in F0), cpl (6,) = K_EB s in F0 (the elbow's rows) and the
+    returned sᵀ K_BB s, from the member-frame 12×12 kl and rot (3, 3) its axes in F0 (columns);
+    w (≥ 3,) scratch (Rᵀ t, the twist in the member frame)."""
+    for i in range(3):
+        w[i] = rot[0, i] * z0 + rot[1, i] * z1 + rot[2, i] * z2
+    # D_E kl[E, B] D_Bᵀ s = D_E (kl[E, B] w), and sᵀ K_BB s = wᵀ kl[B, B] w
+    for bi in range(2):
+        v0 = 0.0
+        v1 = 0.0
+        v2 = 0.0
+        for q in range(3):
+            v0 += kl[6 + 3 * bi, q] * w[q]
+            v1 += kl[7 + 3 * bi, q] * w[q]
+            v2 += kl[8 + 3 * bi, q] * w[q]
+        for i in range(3):
+            cpl[3 * bi + i] = rot[i, 0] * v0 + rot[i, 1] * v1 + rot[i, 2] * v2
+    sbs = 0.0
+    for i in range(3):
+        for j in range(3):
+            sbs += w[i] * kl[i, j] * w[j]
+    return sbs
+
+
+@jit
 def _rot_block(rot, kl, r0, c0, out, o_r, o_c):
     """out[o_r:o_r+3, o_c:o_c+3] = R kl[r0:r0+3, c0:c0+3] Rᵀ."""
     for i in range(3):
@@ -180,6 +206,7 @@ def delta_stiffness_batch(dgeo, u, t, poses, k_out, theta_out, code_out):
     ge = np.empty(6)
     gp = np.empty(6)
     w7 = np.empty(6)
+    cpl = np.empty(6)
     for d in range(nd):
         g = dgeo[d]
         big_r, la, lb, half_w, r, h = g[0], g[1], g[2], 0.5 * g[3], g[4], g[5]
@@ -235,27 +262,10 @@ def delta_stiffness_batch(dgeo, u, t, poses, k_out, theta_out, code_out):
                                 kpe[i, j] -= kb * gp[i] * ge[j]
                                 kpp[i, j] += kb * gp[i] * gp[j]
                     if shaft:  # γ: coupling K_EB s and sᵀ K_BB s + k_θ, s = [t; 0] at B
-                        for i in range(3):  # Rᵀ t: the twist in the member frame
-                            w7[i] = rot[0, i] * z0 + rot[1, i] * z1 + rot[2, i] * z2
-                        for i in range(3, 6):
-                            w7[i] = 0.0
-                        # D_E kl[E, B] D_Bᵀ s = D_E (kl[E, B] w), and sᵀ K_BB s = wᵀ kl[B, B] w
-                        for bi in range(2):
-                            v0 = 0.0
-                            v1 = 0.0
-                            v2 = 0.0
-                            for q in range(3):
-                                v0 += kl[6 + 3 * bi, q] * w7[q]
-                                v1 += kl[7 + 3 * bi, q] * w7[q]
-                                v2 += kl[8 + 3 * bi, q] * w7[q]
-                            for i in range(3):
-                                cpl = rot[i, 0] * v0 + rot[i, 1] * v1 + rot[i, 2] * v2
-                                a[3 * bi + i, 6] = cpl
-                                a[6, 3 * bi + i] = cpl
-                        sbs = 0.0
-                        for i in range(3):
-                            for j in range(3):
-                                sbs += w7[i] * kl[i, j] * w7[j]
+                        sbs = shaft_coupling(kl, rot, z0, z1, z2, w7, cpl)
+                        for i in range(6):
+                            a[i, 6] = cpl[i]
+                            a[6, i] = cpl[i]
                         a[6, 6] = sbs + k_theta
                     for i in range(6):  # rhs = K_EP (6 or 7 rows: γ's row 0)
                         for j in range(6):

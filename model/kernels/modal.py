@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._jit import jit
-from .delta import _beam_local
+from .delta import _beam_local, shaft_coupling
 from .delta import _ik as _delta_ik
 from .smg import FLATTENED_TOL, _pi_joint_limb
 from .smg import _ik as _smg_ik
@@ -563,23 +563,7 @@ def delta_modal_batch(dgeo, dmass, u, t, poses, lumped, lam_out, code_out, mdiag
                                         acc += rot[i, a_] * s
                                     kk[o + 3 * bi + i, o + 3 * bj + j] = acc
                     if shaft:  # the shaft's angle γ condensed: K_EE − c cᵀ / (sᵀ K_BB s + k_θ)
-                        for i in range(3):
-                            w7[i] = rot[0, i] * z0 + rot[1, i] * z1 + rot[2, i] * z2
-                        for bi in range(2):
-                            v0 = 0.0
-                            v1 = 0.0
-                            v2 = 0.0
-                            for qq in range(3):
-                                v0 += kl[6 + 3 * bi, qq] * w7[qq]
-                                v1 += kl[7 + 3 * bi, qq] * w7[qq]
-                                v2 += kl[8 + 3 * bi, qq] * w7[qq]
-                            for i in range(3):
-                                cpl[3 * bi + i] = rot[i, 0] * v0 + rot[i, 1] * v1 + rot[i, 2] * v2
-                        sbs = 0.0
-                        for i in range(3):
-                            for j in range(3):
-                                sbs += w7[i] * kl[i, j] * w7[j]
-                        piv = sbs + k_theta
+                        piv = shaft_coupling(kl, rot, z0, z1, z2, w7, cpl) + k_theta
                         if not piv > 0.0:
                             code = 2
                             break
