@@ -47,18 +47,33 @@ _EPS = 2.220446049250313e-16
 
 @jit
 def _cholesky(a, n, low):
-    """low (n, n) lower triangle with ``a = L Lᵀ``; False unless a is positive definite."""
+    """low (n, n) lower triangle with ``a = L Lᵀ``; False unless a is positive definite.  Within the
+    envelope of a (row i from its first nonzero column: L has no entry before it), the zero blocks
+    of the robots' K and M skipped; the same arithmetic as without, term for term."""
+    first = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        f = i
+        for j in range(i):
+            if a[i, j] != 0.0:
+                f = j
+                break
+        first[i] = f
     for j in range(n):
+        fj = first[j]
         s = a[j, j]
-        for k in range(j):
+        for k in range(fj, j):
             s -= low[j, k] * low[j, k]
         if not s > 0.0:
             return False
         dj = np.sqrt(s)
         low[j, j] = dj
         for i in range(j + 1, n):
+            fi = first[i]
+            if fi > j:
+                low[i, j] = 0.0
+                continue
             s = a[i, j]
-            for k in range(j):
+            for k in range(max(fi, fj), j):
                 s -= low[i, k] * low[j, k]
             low[i, j] = s / dj
         for i in range(j):
