@@ -30,8 +30,7 @@ import numpy as np
 from ._jit import jit
 from .delta import _beam_local, shaft_coupling
 from .delta import _ik as _delta_ik
-from .smg import FLATTENED_TOL, _pi_joint_limb
-from .smg import _ik as _smg_ik
+from .smg import _pi_joint_limb, posture_item
 
 __all__ = ["pencil_lowest_batch", "delta_modal_batch", "smg_modal_batch", "DMASS_FIELDS", "MASSLESS_TOL"]
 
@@ -699,23 +698,14 @@ def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, h
     vv = np.empty(n)
     wv = np.empty(n)
     th = np.empty((2, 4))
+    shear = np.empty((2, 2))
     for d in range(nd):
         g = geo[d]
         q = smass[d]
         for ip in range(npose):
             pose = poses[0 if shared else d, ip]
             lam = lam_out[d, ip]
-            reach0, reach1 = _smg_ik(g, pose, th)
-            code = 0 if g[13] != 0.0 else 1
-            if code == 0 and not reach0:
-                code = 2
-            if code == 0 and not reach1:
-                code = 3
-            for j in range(2):
-                for k in range(2):
-                    sh = th[j, 1 + k] - g[9 + 2 * j + k] - np.pi / 2
-                    if code == 0 and abs(np.cos(sh)) < FLATTENED_TOL:
-                        code = 4 + 2 * j + k
+            code = posture_item(g, pose, th, shear)  # 0, or 1 invalid, 2/3 unreachable, 4..7 flattened
             if code == 0:
                 for i in range(n):
                     for jj in range(n):
