@@ -8,12 +8,17 @@ the estimate bounds the measurement without exceeding it fourfold):
 
 * NSGA-II itself (pymoo): its duplicate elimination builds offspring × offspring and
   offspring × population distance matrices and its survival sorts 2 × population
-  individuals: about 18 bytes × population², taken as 24 bytes × population² + 16 MB;
+  individuals: about 18 bytes × population², taken as 24 bytes × population² + 8 MB;
 * one evaluation chunk (`evaluation.chunk` designs, or the population if smaller), evaluated in
   one compiled pass (`model.smg.population`) that keeps no per-pose matrices: per design a few kB
-  (decoding, the reference pose, the workspace), taken as 20 kB, plus per design and cycle sample
-  the cycle's poses and results, taken as 200 B for cycle stiffness objectives, 1 kB for cycle
-  frequency objectives and 100 B when only the cycle's reachability is needed;
+  (decoding, the reference pose, the workspace), taken as 20 kB — with constructions 60–210 kB
+  (their members and laminates built at decoding), taken as 100 kB + 150 kB × the construction's
+  size (members / 16 + plies / 64) —, plus per design and cycle sample the cycle's poses and
+  results, taken as 200 B for cycle stiffness objectives, 1 kB for cycle frequency objectives and
+  100 B when only the cycle's reachability is needed.  On the NumPy reference path
+  (``SMG_KERNELS=numpy``, read where the estimate is made) the per-pose matrices are kept: per
+  design 100 kB, per sample 11 kB for cycle stiffness (taken 16 kB), 23 kB for cycle frequencies
+  (taken 32 kB) and 0.4 kB for the reachability (taken 1 kB);
 * the history and the checkpoints: about 2 kB per generation in memory, and a checkpoint of
   about 400 B per generation (its history) and 1 kB per individual, encoded with copies
   (taken 4 ×).
@@ -38,14 +43,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from model.kernels import kernels_enabled
+
 from .spec import RunSpec
 
 __all__ = ["ResourceEstimate", "estimate_resources"]
 
 MB = 1024 * 1024
-_PYMOO_FIXED, _PYMOO_PER_POP2 = 16 * MB, 24
+_PYMOO_FIXED, _PYMOO_PER_POP2 = 8 * MB, 24
 _PER_DESIGN = 20_000
 _PER_SAMPLE = {"kappa_cycle": 200, "frequency_cycle": 1_000, "reachability": 100}  # (compiled kernels)
+_PER_DESIGN_NUMPY = 100_000
+_PER_SAMPLE_NUMPY = {"kappa_cycle": 16_000, "frequency_cycle": 32_000, "reachability": 1_000}
 _HISTORY_PER_GENERATION, _CHECKPOINT_PER_GENERATION, _CHECKPOINT_PER_INDIVIDUAL = 2_000, 400, 1_000
 _SECONDS_PER_DESIGN = 3e-4
 _SECONDS_PER_SAMPLE = {"kappa_cycle": 5e-5, "frequency_cycle": 1.2e-4, "reachability": 2e-6}
@@ -114,6 +123,14 @@ def _variables_costs(spec: RunSpec) -> tuple[float, float, str]:
                              else "evaluation.samples")
 
 
+def _construction_size(spec: RunSpec) -> float:
+    """How large the constructions of a mixed space can be: members / 16 + plies / 64, the larger
+    of the two Π-joints."""
+    c = spec.design_space
+    return max(c.proximal.members[1] / 16 + c.proximal.plies[1] / 64, c.distal.members[1] / 16
+               + c.distal.plies[1] / 64)
+
+
 def estimate_resources(spec: RunSpec) -> ResourceEstimate:
     """Evaluations and peak memory of running `spec` (see the module doc for the model)."""
     if spec.by_variables:
@@ -128,13 +145,17 @@ def estimate_resources(spec: RunSpec) -> ResourceEstimate:
         kinds.append("reachability")
     if any(o.mode != "pose" and o.name == "frequency" for o in spec.objectives):
         kinds.append("frequency_cycle")
+    compiled = kernels_enabled()
     for k in kinds:
-        per_sample += _PER_SAMPLE[k]
+        per_sample += (_PER_SAMPLE if compiled else _PER_SAMPLE_NUMPY)[k]
         seconds_per_sample += _SECONDS_PER_SAMPLE[k]
     chunk = min(ev.chunk, pop)
     gens = a.generations
     nsga = _PYMOO_FIXED + _PYMOO_PER_POP2 * pop * pop
-    evaluation = chunk * (_PER_DESIGN + ev.samples * per_sample)
+    design_bytes = _PER_DESIGN if compiled else _PER_DESIGN_NUMPY
+    if spec.design_space.kind == "thesis+constructions":
+        design_bytes = max(design_bytes, 100_000 + 150_000 * _construction_size(spec))
+    evaluation = chunk * (design_bytes + ev.samples * per_sample)
     checkpoint = gens * _CHECKPOINT_PER_GENERATION + pop * _CHECKPOINT_PER_INDIVIDUAL
     history = gens * _HISTORY_PER_GENERATION + 4 * checkpoint
     parts = {"NSGA-II (population)": nsga, "evaluation chunk": evaluation, "history and checkpoint": history}
@@ -144,13 +165,10 @@ def estimate_resources(spec: RunSpec) -> ResourceEstimate:
     elif biggest == "history and checkpoint":
         field = "algorithm.generations"
     else:
-        field = "evaluation.samples" if ev.samples * per_sample > _PER_DESIGN else "evaluation.chunk"
+        field = "evaluation.samples" if ev.samples * per_sample > design_bytes else "evaluation.chunk"
     per_design = _SECONDS_PER_DESIGN
-    if not spec.by_variables and spec.design_space.kind == "thesis+constructions":
-        c = spec.design_space
-        size = max(c.proximal.members[1] / 16 + c.proximal.plies[1] / 64, c.distal.members[1] / 16
-                   + c.distal.plies[1] / 64)
-        per_design = 1.5e-3 + 2e-3 * size
+    if spec.design_space.kind == "thesis+constructions":
+        per_design = 1.5e-3 + 2e-3 * _construction_size(spec)
     design_part = pop * per_design
     sample_part = pop * ev.samples * seconds_per_sample
     generation = design_part + sample_part + _NSGA_SECONDS_PER_POP2 * pop * pop + _GENERATION_FIXED_SECONDS

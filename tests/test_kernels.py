@@ -8,6 +8,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -236,10 +237,13 @@ def test_the_cache_is_keyed_on_every_kernel_file(tmp_path):
     copy of a callee from another file; the kernels' compiled code is written there."""
     shutil.copytree(ROOT / "model", tmp_path / "model", ignore=shutil.ignore_patterns("__pycache__"))
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), SMG_KERNELS="numba", PYTHONPATH=str(tmp_path))
-    code = ("from model.kernels._jit import cache_folder\n"
+    code = ("import numba\n"
+            "before = (numba.config.CACHE_DIR, numba.config.CACHE_LOCATOR_CLASSES)\n"
+            "from model.kernels._jit import cache_folder\n"
             "import numpy as np\n"
             "from model.kernels.indices import indices_batch\n"
             "indices_batch(np.eye(6)[None].copy(), np.empty((1, 4)))\n"
+            "assert (numba.config.CACHE_DIR, numba.config.CACHE_LOCATOR_CLASSES) == before  # numba's own untouched\n"
             "print(cache_folder())\n")
 
     def folder():
@@ -256,6 +260,15 @@ def test_the_cache_is_keyed_on_every_kernel_file(tmp_path):
     callee.write_text(callee.read_text() + "\n# edited\n")
     second = folder()
     assert second != first and second.parent == first.parent
+    # a version's folder is marked used by every process that uses it; others unused for a week go
+    week = 7 * 24 * 3600
+    os.utime(second, (time.time() - 2 * week,) * 2)
+    os.utime(first, (time.time() - 2 * week,) * 2)
+    recent = first.parent / "smg-kernels-recent"
+    recent.mkdir()
+    os.utime(recent, (time.time() - week / 7,) * 2)
+    assert folder() == second and time.time() - second.stat().st_mtime < 600
+    assert not first.exists() and recent.exists()
 
 
 def test_many_chunks_of_items_are_the_numpy_engine(monkeypatch):

@@ -7,8 +7,10 @@ one from another file would keep a stale copy of the callee after that file chan
 cache lives in a folder named after a hash of *every* kernel file (``smg-kernels-<hash>``): any
 change to any kernel starts a new cache.  The folder is the first writable of
 ``$NUMBA_CACHE_DIR``, this package's ``__pycache__`` and the user's cache directory
-(``~/.cache/smg-design``); where none is writable the kernels compile in memory.  Folders of
-other versions untouched for a week are removed.
+(``~/.cache/smg-design``); where none is writable the kernels compile in memory.  The folder is
+given to numba through a cache locator of our own (numba's global configuration is not touched,
+so other numba users in the process are unaffected); each process that uses a folder marks it
+used, and folders of other versions unused for a week are removed.
 """
 
 from __future__ import annotations
@@ -17,21 +19,18 @@ import hashlib
 import os
 import shutil
 import tempfile
-import threading
 import time
-import warnings
 from functools import cache
 from pathlib import Path
 
 import numba
-from numba.core import config
+from numba.core import caching
 
 __all__ = ["jit", "kernels_enabled", "cache_folder"]
 
 _HERE = Path(__file__).resolve().parent
 _PREFIX = "smg-kernels-"
 _STALE_S = 7 * 24 * 3600.0
-_LOCK = threading.Lock()
 
 
 def kernels_enabled() -> bool:
@@ -79,24 +78,53 @@ def cache_folder() -> Path | None:
     bases.append(Path(xdg) / "smg-design")
     for base in bases:
         if _writable(base / name):
+            try:
+                os.utime(base / name)  # used now: what the pruning of other processes reads
+            except OSError:
+                pass
             _prune(base, name)
             return base / name
     return None
 
 
+_Locator = getattr(caching, "UserProvidedCacheLocator", None) or caching._UserProvidedCacheLocator
+
+
+class _KeyedLocator(_Locator):
+    """numba's user-provided-folder locator pointed at :func:`cache_folder`."""
+
+    def __init__(self, py_func, py_file):
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        self._cache_path = os.path.join(str(cache_folder()), self.get_suitable_cache_subpath(py_file))
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if cache_folder() is None or not os.path.exists(py_file):
+            return None
+        self = cls(py_func, py_file)
+        try:
+            self.ensure_cache_path()
+        except OSError:
+            return None
+        return self
+
+
+class _KeyedImpl(caching.CompileResultCacheImpl):
+    _locator_classes = [_KeyedLocator]
+
+
+class _KeyedCache(caching.FunctionCache):
+    _impl_class = _KeyedImpl
+
+
 def jit(fn):
-    """``numba.njit(cache=True)`` into :func:`cache_folder`, else ``njit`` without a cache."""
-    folder = cache_folder()
-    if folder is not None:
-        with _LOCK:
-            saved = config.CACHE_DIR, config.CACHE_LOCATOR_CLASSES
-            config.CACHE_DIR, config.CACHE_LOCATOR_CLASSES = str(folder), "UserProvidedCacheLocator"
-            try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("error", numba.NumbaWarning)
-                    return numba.njit(cache=True, fastmath=False)(fn)
-            except (RuntimeError, numba.NumbaWarning, OSError):  # the folder vanished: compile in memory
-                pass
-            finally:
-                config.CACHE_DIR, config.CACHE_LOCATOR_CLASSES = saved
-    return numba.njit(cache=False, fastmath=False)(fn)
+    """``numba.njit`` cached on disk in :func:`cache_folder`, or without a cache where none can be
+    written."""
+    dispatcher = numba.njit(cache=False, fastmath=False)(fn)
+    if cache_folder() is not None:
+        try:
+            dispatcher._cache = _KeyedCache(fn)  # what numba's own enable_caching() does
+        except (RuntimeError, OSError):  # no locator: the folder vanished; compile in memory
+            pass
+    return dispatcher
