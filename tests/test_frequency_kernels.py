@@ -99,6 +99,21 @@ def test_delta_point_mass_elbows_give_infinite_frequencies(monkeypatch):
     assert np.isinf(fast.frequencies_hz[..., -9:]).all() and np.isfinite(fast.frequencies_hz[..., :15]).all()
 
 
+def test_delta_nearly_massless_elbow_rotations_take_the_reciprocal_pencil(monkeypatch):
+    """Elbow inertias 10⁻¹³ kg·m²: M is positive definite but its rotations' ω² are ~10¹⁶ times the
+    lowest, so the direct pencil would know the lowest only to ~1e-1; the spread guard hands them to
+    the reciprocal pencil: the reference's six lowest to 1e-9 (and the reference design, whose
+    spread is ~2·10⁴, stays on the direct pencil, equal as well)."""
+    d = delta_preset().to_interchange()
+    d["bodies"]["elbow"]["inertia_diag"] = [1e-13, 1e-13, 1e-13]
+    for design in (DeltaDesign.model_validate(d), delta_preset()):
+        b = as_delta_batch(design)
+        poses = delta_cycle_poses(b.reference_pose[0], 7)
+        fast, ref = both_paths(monkeypatch, lambda b=b, poses=poses: delta_frequencies(b, poses, n=6))
+        _same(fast, ref, 6)
+        assert np.isfinite(fast.frequencies_hz).all()
+
+
 def _smg_batch(rng):
     x = np.column_stack([rng.uniform(0.5, 0.7, 30), np.radians(rng.uniform(90, 120, 30)),
                          np.radians(rng.uniform(20, 70, 30)), rng.uniform(0.01, 0.1, 30),

@@ -5,8 +5,10 @@ which the tests compare them with (1e-9 relative):
 
 * the pencil reduced to a standard symmetric problem by a Cholesky factor: ``M = L Lᵀ``,
   ``A = L⁻¹ K L⁻ᵀ`` (M positive definite: the SMG), or the reciprocal pencil ``K = L Lᵀ``,
-  ``A = L⁻¹ M L⁻ᵀ``, ``μ = 1/ω²`` (M positive semidefinite: the Delta, a point mass's massless
-  rotations at +inf where ``μ ≤ 1e-12 max|μ|``);
+  ``A = L⁻¹ M L⁻ᵀ``, ``μ = 1/ω²`` (M positive semidefinite: a point mass's massless rotations at
+  +inf where ``μ ≤ 1e-12 max|μ|``); the Delta takes the first where M is positive definite and the
+  reduced spectrum's Gershgorin bound is within `DIRECT_SPREAD` × the least ω² (so that the least is
+  known to ~1e-11: M is block-diagonal, its factor and the reduction cheap), else the second;
 * A tridiagonalised by Householder reflections, its eigenvalues by the implicit QL iteration with
   Wilkinson shifts, sorted: ω² ascending, the lowest `nlow` kept;
 * the Delta's K and M assembled here too (:func:`delta_modal_batch`): closed-form inverse
@@ -40,6 +42,8 @@ DMASS_FIELDS = ("elbow_mass", "elbow_com_x", "elbow_com_y", "elbow_com_z", "elbo
                 "platform_mass", "platform_com_x", "platform_com_y", "platform_com_z", "platform_ixx",
                 "platform_iyy", "platform_izz", "arm_mass", "bar_mass")
 MASSLESS_TOL = 1e-12  # = the threshold of model.inertia.squared_frequencies
+#: the Delta's direct pencil is used while the reduced spectrum's bound is within this × the least ω²
+DIRECT_SPREAD = 1e5
 _TWO_PI = 2.0 * np.pi
 _EPS = 2.220446049250313e-16
 
@@ -405,10 +409,12 @@ def _sort(d, n):
 
 
 @jit
-def _lowest(k, m, n, reciprocal, nlow, low, y, a, d, e, v, w, lam):
+def _lowest(k, m, n, reciprocal, spread, nlow, low, y, a, d, e, v, w, lam):
     """The lowest `nlow` ω² of ``K v = ω² M v`` (k, m (n, n)) into lam, ascending; False when the
-    factored matrix (K with `reciprocal`, else M) is not positive definite.  low, y, a (n, n),
-    d, e, v, w (n,) scratch (a's rows also hold the dqds arrays).
+    factored matrix (K with `reciprocal`, else M) is not positive definite, or (direct pencil,
+    spread > 0) when the reduced spectrum's Gershgorin bound exceeds `spread` × the least ω²: the
+    least is then determined only to rounding × that ratio (the reciprocal pencil is not).  low, y,
+    a (n, n), d, e, v, w (n,) scratch (a's rows also hold the dqds arrays).
 
     The reduced matrix A is tridiagonalised; fewer than half its eigenvalues: the extreme ones by
     :func:`_dqds_lowest` (the reciprocal pencil's largest μ as the lowest of ``c 1 − T``, c the
@@ -417,12 +423,12 @@ def _lowest(k, m, n, reciprocal, nlow, low, y, a, d, e, v, w, lam):
         return False
     _reduce(low, m if reciprocal else k, n, y, a)
     _householder(a, n, d, e, v, w)
+    c = 0.0
+    for i in range(n):
+        r = (abs(e[i]) if i > 0 else 0.0) + (abs(e[i + 1]) if i < n - 1 else 0.0)
+        c = max(c, d[i] + r)
     if 2 * nlow <= n and n >= 8:
-        c = 0.0
         if reciprocal:
-            for i in range(n):
-                r = (abs(e[i]) if i > 0 else 0.0) + (abs(e[i + 1]) if i < n - 1 else 0.0)
-                c = max(c, d[i] + r)
             for i in range(n):
                 v[i] = c - d[i]
         else:
@@ -445,10 +451,14 @@ def _lowest(k, m, n, reciprocal, nlow, low, y, a, d, e, v, w, lam):
             else:
                 for i in range(nlow):
                     lam[i] = w[i]
+                if spread > 0.0 and not c <= spread * lam[0]:
+                    return False
             return True
     if not _ql(d, e, n):
         return False
     _sort(d, n)
+    if not reciprocal and spread > 0.0 and not c <= spread * d[0]:
+        return False
     if reciprocal:  # μ descending: the lowest ω first; massless directions (μ ≈ 0) at +inf
         top = max(abs(d[0]), abs(d[n - 1]))
         for i in range(nlow):
@@ -475,7 +485,7 @@ def pencil_lowest_batch(k, m, reciprocal, lam_out, code_out):
     v = np.empty(nn)
     w = np.empty(nn)
     for it in range(k.shape[0]):
-        if _lowest(k[it], m[it], nn, reciprocal, nlow, low, y, a, d, e, v, w, lam_out[it]):
+        if _lowest(k[it], m[it], nn, reciprocal, 0.0, nlow, low, y, a, d, e, v, w, lam_out[it]):
             code_out[it] = 0
         else:
             code_out[it] = 2
@@ -632,7 +642,12 @@ def delta_modal_batch(dgeo, dmass, u, t, poses, lumped, lam_out, code_out, mdiag
                     for j in range(n):
                         if not np.isfinite(kk[i, j]):
                             code = 2
-                if code == 0 and not _lowest(kk, mm, n, True, nlow, low, y, aa, dv, ev, vv, wv, lam):
+                # the direct pencil where M is positive definite and the spectrum's spread keeps the
+                # least ω² to ~1e-11 (M block-diagonal: its factor and the reduction are cheap), else
+                # the reciprocal pencil
+                if code == 0 and not _lowest(kk, mm, n, False, DIRECT_SPREAD, nlow, low, y, aa, dv, ev, vv, wv,
+                                             lam) and not _lowest(kk, mm, n, True, 0.0, nlow, low, y, aa, dv, ev,
+                                                                  vv, wv, lam):
                     code = 2
             mdiag_out[d, ip, 0] = top_e
             mdiag_out[d, ip, 1] = top_p
@@ -821,7 +836,7 @@ def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, h
                 cx = cphi * q[15] - sphi * q[16]
                 cy = sphi * q[15] + cphi * q[16]
                 _add_inertia(mm, 14, q[14], cx, cy, q[17], rot, q[18], q[19], q[20])
-                if not _lowest(kk, mm, n, False, nlow, low, y, aa, dv, ev, vv, wv, lam):
+                if not _lowest(kk, mm, n, False, 0.0, nlow, low, y, aa, dv, ev, vv, wv, lam):
                     code = 9
             if code != 0:
                 for i in range(nlow):
