@@ -245,6 +245,21 @@ def _warm_kernels() -> None:
         log.warning("kernels not warmed up: %s", e)
 
 
+def _exit_when_orphaned(orphaned, grace: float = 2.0, every: float = 0.25) -> None:
+    """The safety net of an orphaned worker: once its server is gone, the process exits within
+    `grace` seconds whatever its other threads are waiting on (a store's lock, a long computation
+    between two checks); a run it held resumes elsewhere when its lease runs out."""
+    since = None
+    while True:
+        time.sleep(every)
+        if not orphaned():
+            continue
+        since = time.monotonic() if since is None else since
+        if time.monotonic() - since > grace:
+            log.warning("the server is gone and this worker has not stopped within %.0f s: exiting now", grace)
+            os._exit(3)
+
+
 def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_seconds: float = 0.5,
                 max_runs: int | None = None, exit_when_idle: bool = False, nice: int = 10,
                 max_attempts: int = MAX_ATTEMPTS, parent_pid: int | None = None, memory_mb: int | None = None,
@@ -274,6 +289,9 @@ def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_sec
 
     def orphaned() -> bool:
         return parent_pid is not None and os.getppid() != parent_pid
+
+    if parent_pid is not None:
+        threading.Thread(target=_exit_when_orphaned, args=(orphaned,), daemon=True, name="orphan-watch").start()
 
     def should_stop() -> bool:
         if orphaned():

@@ -73,6 +73,22 @@ def test_workers_stop_within_seconds_of_a_sigkill_of_their_server(tmp_path):
     assert store.get_run(run.id).status in ("queued", "running")
 
 
+def test_an_orphaned_worker_exits_whatever_its_threads_wait_on():
+    """The safety net: a worker whose main thread is stuck (here asleep for a minute) exits with
+    status 3 about two seconds after its server is gone."""
+    code = ("import threading, time\n"
+            "from app.worker import _exit_when_orphaned\n"
+            "t0 = time.monotonic()\n"
+            "threading.Thread(target=_exit_when_orphaned, args=(lambda: time.monotonic() - t0 > 0.5,),"
+            " daemon=True).start()\n"
+            "time.sleep(60)\n")
+    t0 = time.monotonic()
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=30)
+    took = time.monotonic() - t0
+    assert proc.returncode == 3, proc.stderr[-2000:]
+    assert 2.5 <= took < 10, took
+
+
 def test_a_poison_run_is_failed_after_max_attempts_and_the_next_run_completes(tmp_path):
     """Each time a worker runs the poison run it is killed (as the OOM killer would); the run is
     failed after SMG_MAX_ATTEMPTS=2 with that reason, and the run queued behind it completes."""

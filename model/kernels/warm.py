@@ -9,17 +9,26 @@ __all__ = ["warm_up"]
 
 
 def warm_up() -> float:
-    """Evaluate one tiny case on every compiled path (the SMG's and the Delta's fast paths, the
-    generic path's stiffness and frequencies); returns the seconds it took (a few tenths from the
-    cache, tens of seconds when compiling)."""
-    from ..delta import delta_preset, delta_stiffness
+    """Evaluate one tiny case on every compiled path (the SMG's and the Delta's fast paths and
+    lowest frequencies, the SMG's one pass over a population, the generic path's stiffness and
+    frequencies); returns the seconds it took (a few tenths from the cache, tens of seconds when
+    compiling)."""
+    from ..delta import delta_frequencies, delta_preset, delta_stiffness
     from ..robot import robot_frequencies, robot_stiffness
     from ..robots import any_preset, as_description, stiffness
+    from ..smg.batch import DesignBatch
+    from ..smg.dynamics import natural_frequencies
+    from ..smg.population import evaluate_population
 
     t0 = time.perf_counter()
     stiffness(any_preset("reference"))
     stiffness(any_preset("reference"), cycle=3)
+    smg = DesignBatch.from_designs(any_preset("reference"))
+    evaluate_population(smg, cycle=3, frequency=("pose",))
+    evaluate_population(smg, cycle=3, cycle_stiffness=True)
+    natural_frequencies(smg, n=6)
     delta_stiffness(delta_preset())
+    delta_frequencies(delta_preset(), n=6)
     for name in ("delta-reference", "orthoglide-reference"):
         desc = as_description(any_preset(name))
         robot_stiffness(desc)
