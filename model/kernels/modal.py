@@ -678,6 +678,27 @@ def _rotate_z(k, n, c, s):
 
 
 @jit
+def _add_wrist_block(dst, src, gm, o):
+    """dst += Gᵀ src G on the coordinates (the platform's six at 14..19, the limb's γ at o + 6): src
+    (6, 6) a block of the wrist bracket (WB) at O_J3, gm (6, 7) the map G from [u_P; γ] to the WB's
+    SAD at O_J3."""
+    for i in range(7):
+        ri = 14 + i if i < 6 else o + 6
+        for jj in range(7):
+            cj = 14 + jj if jj < 6 else o + 6
+            acc = 0.0
+            for a_ in range(6):
+                gi = gm[a_, i]
+                if gi == 0.0:
+                    continue
+                t = 0.0
+                for b_ in range(6):
+                    t += src[a_, b_] * gm[b_, jj]
+                acc += gi * t
+            dst[ri, cj] += acc
+
+
+@jit
 def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, half_d, poses, lam_out, code_out):
     """The lowest nlow ω² (rad²/s²) of the SMG's 20-coordinate pencil (4.12), (4.49)–(4.52) for nd
     designs × npose poses (:mod:`model.smg.dynamics`; here ordered EB_I, γ_I, EB_II, γ_II, MP).
@@ -768,20 +789,7 @@ def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, h
                     for i in range(6):
                         for jj in range(6):
                             kb[i, jj] = kd[6 + i, 6 + jj]
-                    for i in range(7):  # (MP, γ) block: Gᵀ kd[WB, WB] G
-                        ri = 14 + i if i < 6 else o + 6
-                        for jj in range(7):
-                            cj = 14 + jj if jj < 6 else o + 6
-                            acc = 0.0
-                            for a_ in range(6):
-                                gi = gm[a_, i]
-                                if gi == 0.0:
-                                    continue
-                                s = 0.0
-                                for b_ in range(6):
-                                    s += kb[a_, b_] * gm[b_, jj]
-                                acc += gi * s
-                            kk[ri, cj] += acc
+                    _add_wrist_block(kk, kb, gm, o)  # (MP, γ) block: Gᵀ kd[WB, WB] G
                     # inertias: the limb frame (u_J, n_J, e_z)
                     rot[0, 0], rot[1, 0], rot[2, 0] = c1, s1, 0.0
                     rot[0, 1], rot[1, 1], rot[2, 1] = -s1, c1, 0.0
@@ -815,20 +823,7 @@ def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, h
                             _add_inertia(mm, o, hm, fx, fy, fz, rot, 0.0, 0.0, 0.0)
                             if kind == 1:
                                 _add_inertia(mw, 0, hm, fx, fy, fz, rot, 0.0, 0.0, 0.0)
-                    for i in range(7):  # (MP, γ) block of M: Gᵀ M_WB G
-                        ri = 14 + i if i < 6 else o + 6
-                        for jj in range(7):
-                            cj = 14 + jj if jj < 6 else o + 6
-                            acc = 0.0
-                            for a_ in range(6):
-                                gi = gm[a_, i]
-                                if gi == 0.0:
-                                    continue
-                                s = 0.0
-                                for b_ in range(6):
-                                    s += mw[a_, b_] * gm[b_, jj]
-                                acc += gi * s
-                            mm[ri, cj] += acc
+                    _add_wrist_block(mm, mw, gm, o)  # (MP, γ) block of M: Gᵀ M_WB G
                 cphi, sphi = np.cos(pose[3]), np.sin(pose[3])
                 rot[0, 0], rot[1, 0], rot[2, 0] = cphi, sphi, 0.0
                 rot[0, 1], rot[1, 1], rot[2, 1] = -sphi, cphi, 0.0

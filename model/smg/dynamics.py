@@ -134,7 +134,7 @@ def _natural_frequencies_compiled(designs, poses, cycle, lumped: bool, n: int) -
     """The n lowest frequencies by :func:`model.kernels.modal.smg_modal_batch` (K and M assembled and
     the pencil solved per design-pose); ok and reasons as `postures`'."""
     from ..kernels.modal import smg_modal_batch
-    from .evaluate import _STATUS_REASONS, _poses, as_batch
+    from .evaluate import _poses, as_batch, status_reasons
 
     batch = as_batch(designs)
     p = _poses(batch, poses, cycle)
@@ -153,11 +153,5 @@ def _natural_frequencies_compiled(designs, poses, cycle, lumped: bool, n: int) -
     if np.any(code == 9):
         raise np.linalg.LinAlgError("Matrix is not positive definite")
     ok = code == 0
-    if ok.all():
-        reason = np.full((nd, npose), "", dtype=object)
-    else:
-        reason = _STATUS_REASONS[code]
-        own = code == 1
-        if own.any():
-            reason[own] = np.broadcast_to(batch.reason[:, None], (nd, npose))[own]
+    reason = status_reasons(code, batch)
     return FrequencyResult(list(batch.names), p, np.sqrt(np.maximum(lam, 0.0)) / (2 * np.pi), None, ok, reason)

@@ -196,6 +196,18 @@ _STATUS_REASONS = np.array(
     dtype=object)
 
 
+def status_reasons(code, batch: DesignBatch) -> np.ndarray:
+    """The reasons (nd, npose) of the compiled kernels' status codes (`model.kernels.smg`): '' when
+    ok, the design's own reason when it is invalid (code 1)."""
+    if not code.any():
+        return np.full(code.shape, "", dtype=object)
+    reason = _STATUS_REASONS[code]
+    own = code == 1
+    if own.any():
+        reason[own] = np.broadcast_to(batch.reason[:, None], code.shape)[own]
+    return reason
+
+
 def _evaluate_compiled(designs, poses, cycle) -> StiffnessResult:
     """`evaluate_stiffness` by the compiled kernel :func:`model.kernels.smg.smg_stiffness_batch`:
     one pass over the design-poses, the batch packed once (`DesignBatch.kernel_arrays`)."""
@@ -216,13 +228,7 @@ def _evaluate_compiled(designs, poses, cycle) -> StiffnessResult:
     smg_stiffness_batch(*batch.kernel_arrays, pk, k, theta, shear, margin, code)
     indices_batch(k.reshape((-1, 6, 6)), scal.reshape((-1, 4)))
     ok = code == 0
-    if ok.all():
-        reason = np.full((nd, npose), "", dtype=object)
-    else:
-        reason = _STATUS_REASONS[code]
-        own = code == 1
-        if own.any():
-            reason[own] = np.broadcast_to(batch.reason[:, None], (nd, npose))[own]
+    reason = status_reasons(code, batch)
     return StiffnessResult(
         names=list(batch.names), poses=p, K=k, kappa_t=scal[..., 0], kappa_r=scal[..., 1],
         lambda_min_k22=scal[..., 2], lambda_min_k11=scal[..., 3], theta=theta, shear_deg=shear,
