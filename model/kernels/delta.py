@@ -90,6 +90,24 @@ def _beam_local(L, ea, gj, ei_y, ei_z, kl):
 
 
 @jit
+def bar_screws(e0, e1, e2, c0, c1, c2, p, off, z0, z1, z2, ge, gp):
+    """One bar of a limb's parallelogram, from the elbow point E + o to the platform point C + o
+    (o = off · t, t = (z0, z1, z2) the motor axis; E, C, p in F0): its unit line as the screws
+    ge (6,) at E ([o × b; b]) and gp (6,) at the platform centre p ([(C + o − p) × b; b]).  Returns
+    C + o − p (m)."""
+    o0, o1, o2 = off * z0, off * z1, off * z2
+    d0, d1, d2 = c0 - e0, c1 - e1, c2 - e2
+    nrm = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    b0, b1, b2 = d0 / nrm, d1 / nrm, d2 / nrm
+    ge[0], ge[1], ge[2] = o1 * b2 - o2 * b1, o2 * b0 - o0 * b2, o0 * b1 - o1 * b0
+    ge[3], ge[4], ge[5] = b0, b1, b2
+    r0, r1, r2 = c0 + o0 - p[0], c1 + o1 - p[1], c2 + o2 - p[2]
+    gp[0], gp[1], gp[2] = r1 * b2 - r2 * b1, r2 * b0 - r0 * b2, r0 * b1 - r1 * b0
+    gp[3], gp[4], gp[5] = b0, b1, b2
+    return r0, r1, r2
+
+
+@jit
 def shaft_coupling(kl, rot, z0, z1, z2, w, cpl):
     """The arm's coupling to a compliant actuator's shaft angle γ: with s = [t; 0] the shaft's twist
     at B (t = (z0, z1, z2) the motor axis in F0), cpl (6,) = K_EB s in F0 (the elbow's rows) and the
@@ -243,19 +261,8 @@ def delta_stiffness_batch(dgeo, u, t, poses, k_out, theta_out, code_out):
                             kpe[i, j] = 0.0
                             kpp[i, j] = 0.0
                     for sg in range(2):
-                        sigma = 1.0 if sg == 0 else -1.0
-                        o0, o1, o2 = sigma * half_w * z0, sigma * half_w * z1, sigma * half_w * z2
-                        be0, be1, be2 = e0 + o0, e1 + o1, e2 + o2
-                        bp0, bp1, bp2 = c0 + o0, c1 + o1, c2 + o2
-                        d0, d1, d2 = bp0 - be0, bp1 - be1, bp2 - be2
-                        nrm = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-                        b0, b1, b2 = d0 / nrm, d1 / nrm, d2 / nrm
-                        r0, r1, r2 = be0 - e0, be1 - e1, be2 - e2
-                        ge[0], ge[1], ge[2] = r1 * b2 - r2 * b1, r2 * b0 - r0 * b2, r0 * b1 - r1 * b0
-                        ge[3], ge[4], ge[5] = b0, b1, b2
-                        r0, r1, r2 = bp0 - p[0], bp1 - p[1], bp2 - p[2]
-                        gp[0], gp[1], gp[2] = r1 * b2 - r2 * b1, r2 * b0 - r0 * b2, r0 * b1 - r1 * b0
-                        gp[3], gp[4], gp[5] = b0, b1, b2
+                        bar_screws(e0, e1, e2, c0, c1, c2, p, (1.0 if sg == 0 else -1.0) * half_w, z0, z1, z2,
+                                   ge, gp)
                         for i in range(6):
                             for j in range(6):
                                 a[i, j] += kb * ge[i] * ge[j]

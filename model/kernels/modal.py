@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._jit import jit
-from .delta import _beam_local, shaft_coupling
+from .delta import _beam_local, bar_screws, shaft_coupling
 from .delta import _ik as _delta_ik
 from .smg import _pi_joint_limb, posture_item
 
@@ -599,18 +599,9 @@ def delta_modal_batch(dgeo, dmass, u, t, poses, lumped, lam_out, code_out, mdiag
                     e2 = big_r * u[k, 2] + la * xa2
                     c0, c1, c2 = p[0] + r * u[k, 0], p[1] + r * u[k, 1], pcz + r * u[k, 2]
                     for sg in range(2):
-                        sigma = 1.0 if sg == 0 else -1.0
-                        o0, o1, o2 = sigma * half_w * z0, sigma * half_w * z1, sigma * half_w * z2
-                        be0, be1, be2 = e0 + o0, e1 + o1, e2 + o2
-                        bp0, bp1, bp2 = c0 + o0, c1 + o1, c2 + o2
-                        d0, d1, d2 = bp0 - be0, bp1 - be1, bp2 - be2
-                        nrm = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
-                        b0, b1, b2 = d0 / nrm, d1 / nrm, d2 / nrm
-                        ge[0], ge[1], ge[2] = o1 * b2 - o2 * b1, o2 * b0 - o0 * b2, o0 * b1 - o1 * b0
-                        ge[3], ge[4], ge[5] = b0, b1, b2
-                        r0, r1, r2 = bp0 - p[0], bp1 - p[1], bp2 - p[2]
-                        gp[0], gp[1], gp[2] = r1 * b2 - r2 * b1, r2 * b0 - r0 * b2, r0 * b1 - r1 * b0
-                        gp[3], gp[4], gp[5] = b0, b1, b2
+                        off = (1.0 if sg == 0 else -1.0) * half_w
+                        r0, r1, r2 = bar_screws(e0, e1, e2, c0, c1, c2, p, off, z0, z1, z2, ge, gp)
+                        o0, o1, o2 = off * z0, off * z1, off * z2
                         for i in range(6):
                             for j in range(6):
                                 kk[o + i, o + j] += kb * ge[i] * ge[j]
