@@ -245,6 +245,23 @@ def _warm_kernels() -> None:
         log.warning("kernels not warmed up: %s", e)
 
 
+class _Pause:
+    """The worker's waits: on the stop event, in slices of at most 0.25 s, each ending early when
+    `should_stop()` (which also sees a signal's flag: the handler cannot set the event itself)."""
+
+    def __init__(self, event: threading.Event, should_stop):
+        self.event, self.should_stop = event, should_stop
+
+    def wait(self, seconds: float) -> bool:
+        end = time.monotonic() + seconds
+        while not self.should_stop():
+            left = end - time.monotonic()
+            if left <= 0:
+                return False
+            self.event.wait(min(left, 0.25))
+        return True
+
+
 def _exit_when_orphaned(orphaned, grace: float = 2.0, every: float = 0.25) -> None:
     """The safety net of an orphaned worker: once its server is gone, the process exits within
     `grace` seconds whatever its other threads are waiting on (a store's lock, a long computation
@@ -281,9 +298,16 @@ def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_sec
     if parent_pid is not None:
         _die_with_parent()
     stopping = threading.Event()
+    signalled = {"stop": False}
+
+    def on_signal(*_):
+        # a flag only: Event.set() takes the event's lock, which the interrupted main thread may hold
+        # (inside stopping.wait()), and would deadlock; should_stop() sets the event
+        signalled["stop"] = True
+
     for sig in (signal.SIGTERM, signal.SIGINT):
         try:
-            signal.signal(sig, lambda *_: stopping.set())
+            signal.signal(sig, on_signal)
         except ValueError:  # not the main thread
             pass
 
@@ -298,7 +322,11 @@ def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_sec
             if not stopping.is_set():
                 log.warning("the server (pid %s) is gone: this worker stops", parent_pid)
             stopping.set()
+        if signalled["stop"]:
+            stopping.set()
         return stopping.is_set()
+
+    pause = _Pause(stopping, should_stop)
 
     me = worker_id()
     if threading.current_thread() is threading.main_thread():  # not a test's thread
@@ -310,7 +338,7 @@ def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_sec
             store = open_store(db_url)
         except StorageUnavailable as e:
             log.warning("worker %s: %s; retrying in %.1f s", me, e, backoff.delay)
-            backoff.wait(stopping)
+            backoff.wait(pause)
     if store is not None and not should_stop():  # beside the loop: a stop or an orphaning is seen at once
         threading.Thread(target=_warm_kernels, name="kernels-warm-up", daemon=True).start()
     client = _dask_client(dask_scheduler)
@@ -321,13 +349,13 @@ def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_sec
             outcome = work_once(store, me, lease_seconds, should_stop, max_attempts, client, orphaned)
         except StorageUnavailable as e:  # claiming failed: wait for the store, do not exit
             log.warning("worker %s: %s; retrying in %.1f s", me, e, backoff.delay)
-            backoff.wait(stopping)
+            backoff.wait(pause)
             continue
         backoff.reset()
         if outcome is None:
             if exit_when_idle:
                 break
-            stopping.wait(poll_seconds)
+            pause.wait(poll_seconds)
             continue
         if outcome == "released":
             break
