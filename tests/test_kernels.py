@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from kernel_compare import both_paths, scaled_error
 
 from model.delta import DeltaDesign, delta_preset
 from model.robot import compile_robot, inverse_kinematics, robot_frequencies, robot_stiffness
@@ -20,24 +21,6 @@ from model.robot.posture import robot_structure
 from model.robots import any_preset, as_description
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _both(monkeypatch, fn):
-    """fn() with the kernels, then with the NumPy reference."""
-    monkeypatch.setenv("SMG_KERNELS", "numba")
-    fast = fn()
-    monkeypatch.setenv("SMG_KERNELS", "numpy")
-    ref = fn()
-    monkeypatch.setenv("SMG_KERNELS", "numba")
-    return fast, ref
-
-
-def _scaled(a, b):
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    assert np.array_equal(np.isnan(a), np.isnan(b))
-    ok = ~np.isnan(b)
-    top = np.max(np.abs(b[ok]), initial=0.0)
-    return float(np.max(np.abs(a[ok] - b[ok]), initial=0.0) / (top if top > 0 else 1.0))
 
 
 def _delta_designs(n, seed, compliant=False):
@@ -80,7 +63,7 @@ def test_inverse_kinematics_kernel_is_the_numpy_newton(monkeypatch, case):
     designs, poses = CASES[case](np.random.default_rng(7))
     robot = compile_robot(designs)
     p = np.broadcast_to(poses, (len(designs),) + poses.shape)
-    fast, ref = _both(monkeypatch, lambda: inverse_kinematics(robot, p))
+    fast, ref = both_paths(monkeypatch, lambda: inverse_kinematics(robot, p))
     assert np.array_equal(fast.ok, ref.ok) and (~ref.ok).any() and ref.ok.any()
     assert (fast.reason == ref.reason).all() or np.array_equal(fast.reason != "", ref.reason != "")
     for qa, qb in zip(fast.q, ref.q):
@@ -93,13 +76,13 @@ def test_stiffness_kernels_are_the_numpy_engine(monkeypatch, case):
     """The 6×6 at the TCP, its indices, masks, reasons and idle counts."""
     designs, poses = CASES[case](np.random.default_rng(3))
     robot = compile_robot(designs)
-    fast, ref = _both(monkeypatch, lambda: robot_stiffness(robot, poses))
+    fast, ref = both_paths(monkeypatch, lambda: robot_stiffness(robot, poses))
     assert np.array_equal(fast.ok, ref.ok) and (~ref.ok).any()
     assert (fast.reason == ref.reason).all()
     assert np.array_equal(fast.idle, ref.idle)
-    assert _scaled(fast.K, ref.K) < 1e-12
+    assert scaled_error(fast.K, ref.K) < 1e-12
     for name in ("kappa_t", "kappa_r", "lambda_min_k22", "lambda_min_k11"):
-        assert _scaled(getattr(fast, name), getattr(ref, name)) < 1e-11, name
+        assert scaled_error(getattr(fast, name), getattr(ref, name)) < 1e-11, name
     if case.startswith("delta"):
         assert (ref.idle[ref.ok] == 6).all()  # six ball-jointed bars, each with its idle spin
 
@@ -118,9 +101,9 @@ def test_elastodynamic_kernels_are_the_numpy_engine(monkeypatch, case):
     for lumped in (False, True):
         def forms(lumped=lumped):
             return robot_structure(robot, ik.q, p).stiffness_and_mass(lumped)
-        (kf, mf, nf), (kr, mr, nr) = _both(monkeypatch, forms)
-        assert nf == nr and _scaled(kf, kr) < 1e-12 and _scaled(mf, mr) < 1e-12
-    fast, ref = _both(monkeypatch, lambda: robot_frequencies(robot, p))
+        (kf, mf, nf), (kr, mr, nr) = both_paths(monkeypatch, forms)
+        assert nf == nr and scaled_error(kf, kr) < 1e-12 and scaled_error(mf, mr) < 1e-12
+    fast, ref = both_paths(monkeypatch, lambda: robot_frequencies(robot, p))
     assert np.array_equal(fast.ok, ref.ok)
     fin = np.isfinite(ref.frequencies_hz)
     assert np.array_equal(fin, np.isfinite(fast.frequencies_hz))
@@ -191,14 +174,14 @@ def test_a_member_built_in_the_kernel_is_the_reference_beam(hint):
         k = FlexibleMember("bar", None, *ends, beam=(a, b, n) + props).stiffness()
         _, h_ref, _, idle_ref = Structure(bodies, [FlexibleMember("bar", k, *ends)]).compiled_forms()
         assert np.array_equal(idle, idle_ref)
-        assert _scaled(h, h_ref) < 1e-12
+        assert scaled_error(h, h_ref) < 1e-12
 
 
 def test_a_flattened_pi_joint_is_refused_the_same_way(monkeypatch):
     """An SMG posture with a flattened Π-joint: the same reason with or without kernels."""
     robot = compile_robot(as_description(any_preset("reference")))
     far = np.array([[[0.0, 0.0, 1.6, 0.0], [0.0, 0.9, 0.95, 0.0]]])
-    fast, ref = _both(monkeypatch, lambda: robot_stiffness(robot, far))
+    fast, ref = both_paths(monkeypatch, lambda: robot_stiffness(robot, far))
     assert not ref.ok.any() and np.array_equal(fast.ok, ref.ok) and (fast.reason == ref.reason).all()
 
 
@@ -280,11 +263,11 @@ def test_many_chunks_of_items_are_the_numpy_engine(monkeypatch):
     rng = np.random.default_rng(13)
     n = _CHUNK + _CHUNK // 2 + 7  # per design: 2 × n items, the last chunk partial
     poses = _poses(rng, n, np.array([0.0, 0.0, 0.78]), np.array([0.2, 0.2, 0.1]))
-    fast, ref = _both(monkeypatch, lambda: robot_stiffness(robot, poses))
+    fast, ref = both_paths(monkeypatch, lambda: robot_stiffness(robot, poses))
     assert ref.ok.size > 2 * _CHUNK and ref.ok.all() and np.array_equal(fast.ok, ref.ok)
     assert np.array_equal(fast.idle, ref.idle)
     k_f, k_r = fast.K.reshape(-1, 6, 6), ref.K.reshape(-1, 6, 6)
-    assert max(_scaled(a, b) for a, b in zip(k_f, k_r)) < 1e-12
+    assert max(scaled_error(a, b) for a, b in zip(k_f, k_r)) < 1e-12
 
 
 def test_the_unheld_test_compiled_is_the_eigenvalue_test(monkeypatch):
@@ -301,7 +284,7 @@ def test_the_unheld_test_compiled_is_the_eigenvalue_test(monkeypatch):
     ks.append(np.full((6, 6), np.nan))
     ks.append(np.diag([1.0, 2.0, 3.0, 0.0, 5.0, 6.0]))  # a zero diagonal
     ks = np.array(ks)
-    fast, ref = _both(monkeypatch, lambda: unheld(ks))
+    fast, ref = both_paths(monkeypatch, lambda: unheld(ks))
     assert ref.tolist() == [False, False, False, True, True, True, False, True]
     assert np.array_equal(fast, ref)
 
@@ -321,7 +304,7 @@ def test_a_hessian_with_a_nan_condenses_to_nan(monkeypatch):
     fast, ref = condense_compiled(h, keep), condense(h, keep)
     for i in range(3):
         assert np.array_equal(np.isfinite(fast[i]).all(), np.isfinite(ref[i]).all())
-    assert _scaled(fast[0], ref[0]) < 1e-12
+    assert scaled_error(fast[0], ref[0]) < 1e-12
 
 
 def test_the_home_configuration_is_the_identity_motion(monkeypatch):
@@ -334,6 +317,6 @@ def test_the_home_configuration_is_the_identity_motion(monkeypatch):
         robot = compile_robot(designs)
         for li in range(len(robot.limbs)):
             q = np.zeros((len(designs), 3, robot.n_vars[li]))
-            fast, ref = _both(monkeypatch, lambda r=robot, li=li, q=q: limb_chain(r, li, q, 1))
+            fast, ref = both_paths(monkeypatch, lambda r=robot, li=li, q=q: limb_chain(r, li, q, 1))
             for name in ("rot", "pos", "twists"):
                 assert np.array_equal(getattr(fast, name), getattr(ref, name)), name

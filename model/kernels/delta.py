@@ -90,6 +90,20 @@ def _beam_local(L, ea, gj, ei_y, ei_z, kl):
 
 
 @jit
+def arm_frame(theta, u, t, rot):
+    """The upper arm's member frame at shoulder angle θ (rad): rot (3, 3) its axes in F0 as columns
+    (x along the arm cos θ u + sin θ e_z, z the motor axis t, y = z × x); u, t (3,) the limb's
+    radial and motor axes.  Returns the arm's direction and t."""
+    ct, st = np.cos(theta), np.sin(theta)
+    xa0, xa1, xa2 = ct * u[0], ct * u[1], ct * u[2] + st
+    z0, z1, z2 = t[0], t[1], t[2]
+    rot[0, 0], rot[1, 0], rot[2, 0] = xa0, xa1, xa2
+    rot[0, 1], rot[1, 1], rot[2, 1] = z1 * xa2 - z2 * xa1, z2 * xa0 - z0 * xa2, z0 * xa1 - z1 * xa0
+    rot[0, 2], rot[1, 2], rot[2, 2] = z0, z1, z2
+    return xa0, xa1, xa2, z0, z1, z2
+
+
+@jit
 def bar_screws(e0, e1, e2, c0, c1, c2, p, off, z0, z1, z2, ge, gp):
     """One bar of a limb's parallelogram, from the elbow point E + o to the platform point C + o
     (o = off · t, t = (z0, z1, z2) the motor axis; E, C, p in F0): its unit line as the screws
@@ -242,12 +256,7 @@ def delta_stiffness_batch(dgeo, u, t, poses, k_out, theta_out, code_out):
                         kt[i, j] = 0.0
                 pcz = p[2] - h
                 for k in range(3):
-                    ct, st = np.cos(th[k]), np.sin(th[k])
-                    xa0, xa1, xa2 = ct * u[k, 0], ct * u[k, 1], ct * u[k, 2] + st  # the arm's direction
-                    z0, z1, z2 = t[k, 0], t[k, 1], t[k, 2]
-                    rot[0, 0], rot[1, 0], rot[2, 0] = xa0, xa1, xa2
-                    rot[0, 1], rot[1, 1], rot[2, 1] = z1 * xa2 - z2 * xa1, z2 * xa0 - z0 * xa2, z0 * xa1 - z1 * xa0
-                    rot[0, 2], rot[1, 2], rot[2, 2] = z0, z1, z2
+                    xa0, xa1, xa2, z0, z1, z2 = arm_frame(th[k], u[k], t[k], rot)
                     _beam_local(la, g[6], g[7], g[9], g[8], kl)
                     for bi in range(2):  # the elbow's block of the arm, in F0
                         for bj in range(2):

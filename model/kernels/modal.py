@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._jit import jit
-from .delta import _beam_local, bar_screws, shaft_coupling
+from .delta import _beam_local, _rot_block, arm_frame, bar_screws, shaft_coupling
 from .delta import _ik as _delta_ik
 from .smg import _pi_joint_limb, posture_item
 
@@ -568,24 +568,11 @@ def delta_modal_batch(dgeo, dmass, u, t, poses, lumped, lam_out, code_out, mdiag
                 pcz = p[2] - h
                 for k in range(3):
                     o = 6 * k
-                    ct, st = np.cos(th[k]), np.sin(th[k])
-                    xa0, xa1, xa2 = ct * u[k, 0], ct * u[k, 1], ct * u[k, 2] + st  # the arm's direction
-                    z0, z1, z2 = t[k, 0], t[k, 1], t[k, 2]
-                    rot[0, 0], rot[1, 0], rot[2, 0] = xa0, xa1, xa2
-                    rot[0, 1], rot[1, 1], rot[2, 1] = z1 * xa2 - z2 * xa1, z2 * xa0 - z0 * xa2, z0 * xa1 - z1 * xa0
-                    rot[0, 2], rot[1, 2], rot[2, 2] = z0, z1, z2
+                    xa0, xa1, xa2, z0, z1, z2 = arm_frame(th[k], u[k], t[k], rot)
                     _beam_local(la, g[6], g[7], g[9], g[8], kl)
                     for bi in range(2):  # the arm's elbow block in F0: R kl[E, E] Rᵀ
                         for bj in range(2):
-                            for i in range(3):
-                                for j in range(3):
-                                    acc = 0.0
-                                    for a_ in range(3):
-                                        s = 0.0
-                                        for b_ in range(3):
-                                            s += kl[6 + 3 * bi + a_, 6 + 3 * bj + b_] * rot[j, b_]
-                                        acc += rot[i, a_] * s
-                                    kk[o + 3 * bi + i, o + 3 * bj + j] = acc
+                            _rot_block(rot, kl, 6 + 3 * bi, 6 + 3 * bj, kk, o + 3 * bi, o + 3 * bj)
                     if shaft:  # the shaft's angle γ condensed: K_EE − c cᵀ / (sᵀ K_BB s + k_θ)
                         piv = shaft_coupling(kl, rot, z0, z1, z2, w7, cpl) + k_theta
                         if not piv > 0.0:
