@@ -118,10 +118,13 @@ class _KeyedCache(caching.FunctionCache):
     _impl_class = _KeyedImpl
 
 
-def jit(fn):
+def jit(fn=None, *, fastmath=False):
     """``numba.njit`` cached on disk in :func:`cache_folder`, or without a cache where none can be
-    written."""
-    dispatcher = numba.njit(cache=False, fastmath=False)(fn)
+    written; ``@jit`` or ``@jit(fastmath={"contract"})`` (only fused multiply-adds allowed: a product and
+    a sum rounded once instead of twice; no reordering)."""
+    if fn is None:
+        return lambda f: jit(f, fastmath=fastmath)
+    dispatcher = numba.njit(cache=False, fastmath=fastmath)(fn)
     if cache_folder() is not None:
         try:
             dispatcher._cache = _KeyedCache(fn)  # what numba's own enable_caching() does

@@ -241,7 +241,7 @@ def _sturm_below(d, e, n, x):
     return count
 
 
-@jit
+@jit(fastmath={"contract"})
 def _dqds_lowest(d, e, n, k, out, q, ee, qh, eh, got):
     """The k lowest eigenvalues, ascending, into out (k,) of the tridiagonal (d (n,), e[1:]) by the
     differential qd algorithm with shifts (dqds) on the LDLᵀ of T − σ: each transform must keep its
@@ -307,6 +307,8 @@ def _dqds_lowest(d, e, n, k, out, q, ee, qh, eh, got):
         tau = m / (gsum + np.sqrt(disc if disc > 0.0 else 0.0))
         if not tau > 0.0:
             tau = 0.0
+        if tau < 1e-8 * sigma:  # converged: the bound is then within rounding of the eigenvalue, and
+            tau *= 0.999  # would fail about half the time (a wasted transform) at full length
         done = False
         for retry in range(4):
             # the dqds transform to the pivots of T − τ, and the new pivots' Laguerre sums on the way
@@ -325,9 +327,9 @@ def _dqds_lowest(d, e, n, k, out, q, ee, qh, eh, got):
                     break
                 rq = 1.0 / qq
                 qh[i] = qq
-                t = q[i + 1] * rq
-                eh[i] = ee[i] * t
-                dd = dd * t - tau
+                qn = q[i + 1]
+                eh[i] = ee[i] * (qn * rq)
+                dd = (dd * qn) * rq - tau  # dd · qn off the chain: add, divide, fused multiply-add
                 if i > 0:
                     r = eh[i - 1] * inv
                     d2 = r * (d2 - 2.0 * d1 * d1 * inv)
@@ -656,24 +658,42 @@ def _rotate_z(k, n, c, s):
 
 
 @jit
-def _add_wrist_block(dst, src, gm, o):
+def _wrist_right(x, rows, c0, r, h, out):
+    """out[:rows] (rows, 7) = x[:rows, c0:c0 + 6] G, G (6, 7) the map from [u_P; γ] (the platform's SAD
+    at P and the limb's passive γ) to the wrist bracket's SAD at O_J3: ``[[1, 0, e_z], [−[r]×, 1, h]]``
+    with r = O_J3 − P and h the γ screw's moment part; a row u = [u_θ, u_δ] maps to
+    [u_θ + r × u_δ, u_δ, u_θz + u_δ · h]."""
+    rx, ry, rz = r[0], r[1], r[2]
+    for i in range(rows):
+        a0, a1, a2 = x[i, c0], x[i, c0 + 1], x[i, c0 + 2]
+        b0, b1, b2 = x[i, c0 + 3], x[i, c0 + 4], x[i, c0 + 5]
+        out[i, 0] = a0 + ry * b2 - rz * b1
+        out[i, 1] = a1 + rz * b0 - rx * b2
+        out[i, 2] = a2 + rx * b1 - ry * b0
+        out[i, 3] = b0
+        out[i, 4] = b1
+        out[i, 5] = b2
+        out[i, 6] = a2 + h[0] * b0 + h[1] * b1 + h[2] * b2
+
+
+@jit
+def _add_wrist_block(dst, src, r, h, o, x):
     """dst += Gᵀ src G on the coordinates (the platform's six at 14..19, the limb's γ at o + 6): src
-    (6, 6) a block of the wrist bracket (WB) at O_J3, gm (6, 7) the map G from [u_P; γ] to the WB's
-    SAD at O_J3."""
-    for i in range(7):
-        ri = 14 + i if i < 6 else o + 6
-        for jj in range(7):
-            cj = 14 + jj if jj < 6 else o + 6
-            acc = 0.0
-            for a_ in range(6):
-                gi = gm[a_, i]
-                if gi == 0.0:
-                    continue
-                t = 0.0
-                for b_ in range(6):
-                    t += src[a_, b_] * gm[b_, jj]
-                acc += gi * t
-            dst[ri, cj] += acc
+    (6, 6) a block of the wrist bracket (WB) at O_J3, G as :func:`_wrist_right`'s; x (6, 7) scratch.
+    Gᵀ maps a column [y_θ; y_δ] to [y_θ + r × y_δ; y_δ; y_θz + h · y_δ]."""
+    _wrist_right(src, 6, 0, r, h, x)
+    rx, ry, rz = r[0], r[1], r[2]
+    for jj in range(7):
+        cj = 14 + jj if jj < 6 else o + 6
+        a0, a1, a2 = x[0, jj], x[1, jj], x[2, jj]
+        b0, b1, b2 = x[3, jj], x[4, jj], x[5, jj]
+        dst[14, cj] += a0 + ry * b2 - rz * b1
+        dst[15, cj] += a1 + rz * b0 - rx * b2
+        dst[16, cj] += a2 + rx * b1 - ry * b0
+        dst[17, cj] += b0
+        dst[18, cj] += b1
+        dst[19, cj] += b2
+        dst[o + 6, cj] += a2 + h[0] * b0 + h[1] * b1 + h[2] * b2
 
 
 @jit
@@ -702,7 +722,9 @@ def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, h
     mm = np.empty((n, n))
     mw = np.empty((6, 6))
     kb = np.empty((6, 6))
-    gm = np.empty((6, 7))
+    gx = np.empty((6, 7))
+    rv = np.empty(3)
+    hv = np.empty(3)
     rot = np.empty((3, 3))
     low = np.empty((n, n))
     y = np.empty((n, n))
@@ -742,32 +764,23 @@ def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, h
                     bx = 0.0 if j == 0 else l0
                     rad3 = l1 + l2 * np.cos(t2) + l3 * np.cos(t3)  # O_J3 in F0
                     o3x, o3y, o3z = bx + rad3 * c1, rad3 * s1, a1 + l2 * np.sin(t2) + l3 * np.sin(t3)
-                    # G (6, 7): [u_MP at P; γ] → the WB's SAD at O_J3: transfer(P, O_J3) and the screw
-                    # s = [e_z; e_z × (O_J3 − A_J)] = [e_z; −w n_J]
-                    for i in range(6):
-                        for jj in range(7):
-                            gm[i, jj] = 1.0 if i == jj else 0.0
-                    rx, ry, rz = o3x - px, o3y - py, o3z - pz  # δ_O3 = δ_P + θ × r = δ_P − [r]× θ
-                    gm[3, 1], gm[3, 2] = rz, -ry
-                    gm[4, 0], gm[4, 2] = -rz, rx
-                    gm[5, 0], gm[5, 1] = ry, -rx
-                    gm[2, 6] = 1.0
-                    gm[3, 6], gm[4, 6], gm[5, 6] = w * s1, -w * c1, 0.0
+                    # G (6, 7): [u_MP at P; γ] → the WB's SAD at O_J3: transfer(P, O_J3) (δ_O3 = δ_P + θ × r)
+                    # and the screw s = [e_z; e_z × (O_J3 − A_J)] = [e_z; −w n_J]
+                    rv[0], rv[1], rv[2] = o3x - px, o3y - py, o3z - pz
+                    hv[0], hv[1], hv[2] = w * s1, -w * c1, 0.0
                     for i in range(6):  # EB: the proximal spring and the distal joint's EB block
                         for jj in range(6):
                             kk[o + i, o + jj] = kp[i, jj] + kd[i, jj]
-                    for i in range(6):  # EB–(MP, γ): kd[EB, WB] G
+                    _wrist_right(kd, 6, 6, rv, hv, gx)  # EB–(MP, γ): kd[EB, WB] G
+                    for i in range(6):
                         for jj in range(7):
-                            acc = 0.0
-                            for t_ in range(6):
-                                acc += kd[i, 6 + t_] * gm[t_, jj]
                             col = 14 + jj if jj < 6 else o + 6
-                            kk[o + i, col] += acc
-                            kk[col, o + i] += acc
+                            kk[o + i, col] += gx[i, jj]
+                            kk[col, o + i] += gx[i, jj]
                     for i in range(6):
                         for jj in range(6):
                             kb[i, jj] = kd[6 + i, 6 + jj]
-                    _add_wrist_block(kk, kb, gm, o)  # (MP, γ) block: Gᵀ kd[WB, WB] G
+                    _add_wrist_block(kk, kb, rv, hv, o, gx)  # (MP, γ) block: Gᵀ kd[WB, WB] G
                     # inertias: the limb frame (u_J, n_J, e_z)
                     rot[0, 0], rot[1, 0], rot[2, 0] = c1, s1, 0.0
                     rot[0, 1], rot[1, 1], rot[2, 1] = -s1, c1, 0.0
@@ -801,7 +814,7 @@ def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, h
                             _add_inertia(mm, o, hm, fx, fy, fz, rot, 0.0, 0.0, 0.0)
                             if kind == 1:
                                 _add_inertia(mw, 0, hm, fx, fy, fz, rot, 0.0, 0.0, 0.0)
-                    _add_wrist_block(mm, mw, gm, o)  # (MP, γ) block of M: Gᵀ M_WB G
+                    _add_wrist_block(mm, mw, rv, hv, o, gx)  # (MP, γ) block of M: Gᵀ M_WB G
                 cphi, sphi = np.cos(pose[3]), np.sin(pose[3])
                 rot[0, 0], rot[1, 0], rot[2, 0] = cphi, sphi, 0.0
                 rot[0, 1], rot[1, 1], rot[2, 1] = -sphi, cphi, 0.0
