@@ -716,8 +716,6 @@ def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, h
     work = np.empty((12, 12))
     kp = np.empty((6, 6))
     kd = np.empty((12, 12))
-    buf = np.empty((12, 12))
-    dvec = np.empty(12)
     kk = np.empty((n, n))
     mm = np.empty((n, n))
     mw = np.empty((6, 6))
@@ -753,10 +751,8 @@ def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, h
                     o = 7 * j
                     t1, t2, t3 = th[j, 0], th[j, 1], th[j, 2]
                     dk = 0 if kart_p.shape[0] == 1 else d
-                    _pi_joint_limb(kart_p[dk], mem_p[d], t2 - g[9 + 2 * j], t2, True, lengths[d, 0], dvec, buf, work,
-                                   kp)
-                    _pi_joint_limb(kart_d[dk], mem_d[d], t3 - g[10 + 2 * j], t3, False, lengths[d, 1], dvec, buf,
-                                   work, kd)
+                    _pi_joint_limb(kart_p[dk], mem_p[d], t2 - g[9 + 2 * j], t2, True, lengths[d, 0], work, kp)
+                    _pi_joint_limb(kart_d[dk], mem_d[d], t3 - g[10 + 2 * j], t3, False, lengths[d, 1], work, kd)
                     c1, s1 = np.cos(t1), np.sin(t1)
                     _rotate_z(kp, 6, c1, s1)
                     _rotate_z(kd, 12, c1, s1)

@@ -124,15 +124,15 @@ def _transfer_congruence(k, n, r0, r1, r2):
 
 
 @jit
-def _pi_joint_limb(kart, mem, psi, link, grounded, length, dv, buf, work, out):
+def _pi_joint_limb(kart, mem, psi, link, grounded, length, work, out):
     """One Π-joint in the limb frame at short-side angle ψ (rad) and link angle θ (rad).
 
     kart (M, 12, 12) articulated members in the joint frame; mem (M, 3) rows [ℓ s/2, b, active];
     grounded: only body 2's 6×6 (body 1 held), referred to c2; length: the member length L (m)
     by which to scale kart given at unit length (`model.members.properties.length_scaling`:
     K(L) = D K(1) D, d = L^-1/2 for rotations and the axial displacement, L^-3/2 for the two
-    transverse ones), NaN when kart is at its length.  out (n, n), n = 6 or 12; dv (12,), buf,
-    work (12, 12) scratch.  Joint frame → limb frame: R = [d, n × d, n] = [[c, s, 0], [0, 0, 1], [s, −c, 0]]."""
+    transverse ones), NaN when kart is at its length.  out (n, n), n = 6 or 12; work (12, 12)
+    scratch.  Joint frame → limb frame: R = [d, n × d, n] = [[c, s, 0], [0, 0, 1], [s, −c, 0]]."""
     n = 6 if grounded else 12
     off = 6 if grounded else 0
     for i in range(n):
@@ -140,42 +140,39 @@ def _pi_joint_limb(kart, mem, psi, link, grounded, length, dv, buf, work, out):
             out[i, j] = 0.0
     cq, sq = np.cos(psi), np.sin(psi)
     ne = n // 6
-    scaled = length == length
-    if scaled:
-        r_, t_ = length ** -0.5, length ** -1.5
-        for i in range(12):
-            dv[i] = t_ if i % 6 == 4 or i % 6 == 5 else r_
+    # K(L) = D K(1) D folded into the two passes below: fr the rotations' and the axial
+    # displacement's factor, ft the two transverse displacements' (1 when kart is at its length)
+    fr = 1.0
+    ft = 1.0
+    if length == length:
+        fr = 1.0 / np.sqrt(length)
+        ft = fr / length
     for m in range(kart.shape[0]):
         if mem[m, 2] == 0.0:
             continue
-        if scaled:
-            for i in range(off, 12):
-                for j in range(off, 12):
-                    buf[i, j] = (dv[i] * dv[j]) * kart[m, i, j]
-            km = buf
-        else:
-            km = kart[m]
+        km = kart[m]
         r0, r1, r2 = mem[m, 0] * cq, mem[m, 0] * sq, mem[m, 1]
-        # K T into work: each θ column gains r × its δ column (3.10)
+        # (K D) T into work, D applied to the columns here and to the rows in the next pass: each θ
+        # column gains r × its δ column (3.10)
         for i in range(n):
             ki = km[off + i]
             for e in range(ne):
                 b = 6 * e
-                y0, y1, y2 = ki[off + b + 3], ki[off + b + 4], ki[off + b + 5]
-                work[i, b] = ki[off + b] + r1 * y2 - r2 * y1
-                work[i, b + 1] = ki[off + b + 1] + r2 * y0 - r0 * y2
-                work[i, b + 2] = ki[off + b + 2] + r0 * y1 - r1 * y0
+                y0, y1, y2 = fr * ki[off + b + 3], ft * ki[off + b + 4], ft * ki[off + b + 5]
+                work[i, b] = fr * ki[off + b] + r1 * y2 - r2 * y1
+                work[i, b + 1] = fr * ki[off + b + 1] + r2 * y0 - r0 * y2
+                work[i, b + 2] = fr * ki[off + b + 2] + r0 * y1 - r1 * y0
                 work[i, b + 3] = y0
                 work[i, b + 4] = y1
                 work[i, b + 5] = y2
-        # out += Tᵀ (K T): each θ row gains r × its δ row
+        # out += Tᵀ D (K D T): each θ row gains r × its δ row
         for e in range(ne):
             b = 6 * e
             for j in range(n):
-                z0, z1, z2 = work[b + 3, j], work[b + 4, j], work[b + 5, j]
-                out[b, j] += work[b, j] + r1 * z2 - r2 * z1
-                out[b + 1, j] += work[b + 1, j] + r2 * z0 - r0 * z2
-                out[b + 2, j] += work[b + 2, j] + r0 * z1 - r1 * z0
+                z0, z1, z2 = fr * work[b + 3, j], ft * work[b + 4, j], ft * work[b + 5, j]
+                out[b, j] += fr * work[b, j] + r1 * z2 - r2 * z1
+                out[b + 1, j] += fr * work[b + 1, j] + r2 * z0 - r0 * z2
+                out[b + 2, j] += fr * work[b + 2, j] + r0 * z1 - r1 * z0
                 out[b + 3, j] += z0
                 out[b + 4, j] += z1
                 out[b + 5, j] += z2
@@ -294,8 +291,6 @@ def smg_stiffness_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, poses, k_out
     kl = np.empty((6, 6))
     kt = np.zeros((6, 6))
     v6 = np.empty(6)
-    buf = np.empty((12, 12))
-    dv = np.empty(12)
     for d in range(nd):
         g = geo[d]
         for ip in range(npose):
@@ -312,9 +307,8 @@ def smg_stiffness_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, poses, k_out
                 for j in range(2):
                     t1, t2, t3 = th[j, 0], th[j, 1], th[j, 2]
                     dk = 0 if kart_p.shape[0] == 1 else d
-                    _pi_joint_limb(kart_p[dk], mem_p[d], t2 - g[9 + 2 * j], t2, True, lengths[d, 0], dv, buf, work, kp)
-                    _pi_joint_limb(kart_d[dk], mem_d[d], t3 - g[10 + 2 * j], t3, False, lengths[d, 1], dv, buf,
-                                   work, kd)
+                    _pi_joint_limb(kart_p[dk], mem_p[d], t2 - g[9 + 2 * j], t2, True, lengths[d, 0], work, kp)
+                    _pi_joint_limb(kart_d[dk], mem_d[d], t3 - g[10 + 2 * j], t3, False, lengths[d, 1], work, kd)
                     c1, s1 = np.cos(t1), np.sin(t1)
                     px = pose[0] - (0.0 if j == 0 else l0)
                     py, pz = pose[1], pose[2]
