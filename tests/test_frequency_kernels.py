@@ -270,3 +270,46 @@ def test_pencil_solver_split_and_repeated_spectra():
         assert (code == 0).all() and _relative(lam, want[:, :nlow]) < TOL
         modal.pencil_lowest_batch(np.linalg.inv(k), m, True, lam, code)
         assert (code == 0).all() and _relative(lam, reciprocal[:, :nlow]) < TOL
+
+
+def test_pencil_solver_near_degenerate_clusters():
+    """The six lowest in a cluster of relative width 1e-10…1e-6 (where dqds's deflation alone left
+    errors of the cluster's width, up to 9e-9, and could report one eigenvalue twice for two): as
+    NumPy's to 1e-9, on both pencils; and a cluster of width 1e-9 in an 8×8 tridiagonal."""
+    rng = np.random.default_rng(3)
+    n, count = 20, 60
+    code = np.empty(count, dtype=np.int64)
+    for gap in (1e-6, 1e-8, 1e-9, 1e-10):
+        low = 1.0 + gap * np.sort(rng.uniform(0.0, 8.0, (count, 6)), axis=1)
+        high = np.exp(rng.uniform(np.log(2.0), np.log(1e4), (count, n - 6)))
+        q, _ = np.linalg.qr(rng.standard_normal((count, n, n)))
+        k = (q * np.concatenate([low, high], axis=1)[:, None, :]) @ np.swapaxes(q, -1, -2)
+        k = 0.5 * (k + np.swapaxes(k, -1, -2))
+        m = np.broadcast_to(np.eye(n), k.shape).copy()
+        want = np.linalg.eigvalsh(k)[:, :6]
+        for reciprocal in (False, True):  # M = L Lᵀ reduced, or K (then the largest 1/ω² of M)
+            lam = np.empty((count, 6))
+            modal.pencil_lowest_batch(k, m, reciprocal, lam, code)
+            assert (code == 0).all() and _relative(lam, want) < TOL, (gap, reciprocal)
+    rng = np.random.default_rng(1)
+    for _ in range(3):
+        d = 1.0 + 1e-9 * rng.uniform(0.1, 10.0, 8)
+        off = 1e-9 * rng.standard_normal(7)
+        t = np.diag(d) + np.diag(off, 1) + np.diag(off, -1)
+        lam = np.empty((1, 4))
+        modal.pencil_lowest_batch(t[None], np.eye(8)[None], False, lam, code[:1])
+        assert code[0] == 0 and np.max(np.abs(lam[0] - np.linalg.eigvalsh(t)[:4])) < 1e-15
+
+
+def test_a_cluster_reported_twice_is_refused():
+    """The Sturm checks behind dqds: a pair 1e-8 apart reported as one value twice (the count up to
+    the top still right) is refused, as is a lone value 1e-8 off within a cluster; the true ones pass."""
+    lam = np.array([1.0, 1.0 + 1e-8, 3.0, 4.0, 5.0, 6.0, 50.0, 80.0])  # T = diag(lam): a split tridiagonal
+    e = np.zeros(8)
+    out = np.empty(6)
+    assert modal._lowest_verified(lam, e, 8, 6, lam[:6].copy(), 6, out)
+    assert np.array_equal(out, lam[:6])
+    twice = np.array([lam[1], lam[1], 3.0, 4.0, 5.0, 6.0])
+    assert not modal._lowest_verified(lam, e, 8, 6, twice, 6, out)
+    off = np.array([1.0, 1.0 + 2e-8, 3.0, 4.0, 5.0, 6.0])
+    assert not modal._lowest_verified(lam, e, 8, 6, off, 6, out)

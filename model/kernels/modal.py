@@ -9,8 +9,11 @@ which the tests compare them with (1e-9 relative):
   +inf where ``μ ≤ 1e-12 max|μ|``); the Delta takes the first where M is positive definite and the
   reduced spectrum's Gershgorin bound is within `DIRECT_SPREAD` × the least ω² (so that the least is
   known to ~1e-11: M is block-diagonal, its factor and the reduction cheap), else the second;
-* A tridiagonalised by Householder reflections, its eigenvalues by the implicit QL iteration with
-  Wilkinson shifts, sorted: ω² ascending, the lowest `nlow` kept;
+* A tridiagonalised by Householder reflections; fewer than half its eigenvalues wanted: the lowest
+  by dqds (:func:`_dqds_lowest`), accepted when Sturm counts show them to be the lowest and, in a
+  cluster (neighbours within `CLUSTER`), each within `VERIFY_TOL` of an eigenvalue of its index;
+  else (or should that fail) all by the implicit QL iteration with Wilkinson shifts, sorted: ω²
+  ascending, the lowest `nlow` kept;
 * the Delta's K and M assembled here too (:func:`delta_modal_batch`): closed-form inverse
   kinematics (DELTA.md §2), per limb the upper arm's Euler–Bernoulli elbow block (3.12)–(3.14) in
   F0, each bar an axial spring EA/L_b between the elbow and the platform, a compliant actuator's
@@ -44,6 +47,10 @@ DMASS_FIELDS = ("elbow_mass", "elbow_com_x", "elbow_com_y", "elbow_com_z", "elbo
 MASSLESS_TOL = 1e-12  # = the threshold of model.inertia.squared_frequencies
 #: the Delta's direct pencil is used while the reduced spectrum's bound is within this × the least ω²
 DIRECT_SPREAD = 1e5
+#: eigenvalues found by dqds within this relative distance of a neighbour are checked by Sturm counts
+#: to lie within VERIFY_TOL (relative) of an eigenvalue of their index, else the QL iteration is used
+CLUSTER = 1e-5
+VERIFY_TOL = 1e-10
 _TWO_PI = 2.0 * np.pi
 _EPS = 2.220446049250313e-16
 
@@ -241,6 +248,32 @@ def _sturm_below(d, e, n, x):
     return count
 
 
+@jit
+def _sturm_below2(d, e, n, x, y):
+    """:func:`_sturm_below` at x and at y, the two recurrences in one pass (independent chains)."""
+    cx = 0
+    cy = 0
+    qx = d[0] - x
+    qy = d[0] - y
+    if qx < 0.0:
+        cx += 1
+    if qy < 0.0:
+        cy += 1
+    for i in range(1, n):
+        if qx == 0.0:
+            qx = _EPS * (abs(d[i - 1]) + abs(e[i]) + abs(x)) + 1e-300
+        if qy == 0.0:
+            qy = _EPS * (abs(d[i - 1]) + abs(e[i]) + abs(y)) + 1e-300
+        e2 = e[i] * e[i]
+        qx = d[i] - x - e2 / qx
+        qy = d[i] - y - e2 / qy
+        if qx < 0.0:
+            cx += 1
+        if qy < 0.0:
+            cy += 1
+    return cx, cy
+
+
 @jit(fastmath={"contract"})
 def _dqds_lowest(d, e, n, k, out, q, ee, qh, eh, got):
     """The k lowest eigenvalues, ascending, into out (k,) of the tridiagonal (d (n,), e[1:]) by the
@@ -383,7 +416,10 @@ def _laguerre_sums(q, ee, m):
 @jit
 def _lowest_verified(d, e, n, k, got, found, out):
     """out (k,) = the k lowest of the `found` eigenvalues in got, ascending; whether T has exactly k
-    eigenvalues up to the k-th of them (a Sturm count; a tie there: False)."""
+    eigenvalues up to the k-th of them (a Sturm count; a tie there: False) and, for each one within
+    `CLUSTER` of a neighbour (where dqds's deflation can leave an error of the cluster's width), an
+    eigenvalue of T of its index within `VERIFY_TOL` of it (two Sturm counts per group of values
+    within `VERIFY_TOL` of each other, which then hold the group's indices)."""
     for i in range(k):
         out[i] = np.inf
     for j in range(found):  # insertion into the k lowest
@@ -396,7 +432,22 @@ def _lowest_verified(d, e, n, k, got, found, out):
             out[i] = x
     top = out[k - 1]
     tol = 1e-10 * (abs(top) + abs(out[0])) + 1e-300
-    return _sturm_below(d, e, n, top + tol) == k
+    if _sturm_below(d, e, n, top + tol) != k:
+        return False
+    i = 0
+    while i < k:  # groups of values within VERIFY_TOL of each other, checked together
+        j = i
+        while j + 1 < k and out[j + 1] - out[j] <= VERIFY_TOL * abs(out[j + 1]):
+            j += 1
+        lo, hi = out[i], out[j]
+        near = j > i or (i > 0 and lo - out[i - 1] <= CLUSTER * abs(lo)) or (
+            j < k - 1 and out[j + 1] - hi <= CLUSTER * abs(hi))
+        if near:
+            below, upto = _sturm_below2(d, e, n, lo - VERIFY_TOL * abs(lo) - 1e-300, hi + VERIFY_TOL * abs(hi) + 1e-300)
+            if below > i or upto < j + 1:
+                return False
+        i = j + 1
+    return True
 
 
 @jit
