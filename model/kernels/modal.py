@@ -712,7 +712,8 @@ def _rotate_z(k, n, c, s):
 def _wrist_right(x, rows, c0, r, h, out):
     """out[:rows] (rows, 7) = x[:rows, c0:c0 + 6] G, G (6, 7) the map from [u_P; γ] (the platform's SAD
     at P and the limb's passive γ) to the wrist bracket's SAD at O_J3: ``[[1, 0, e_z], [−[r]×, 1, h]]``
-    with r = O_J3 − P and h the γ screw's moment part; a row u = [u_θ, u_δ] maps to
+    with r = O_J3 − P and h the γ screw's moment part (its 6×6 part the transfer W of
+    :func:`model.kernels.smg._transfer_congruence`, one-sided here); a row u = [u_θ, u_δ] maps to
     [u_θ + r × u_δ, u_δ, u_θz + u_δ · h]."""
     rx, ry, rz = r[0], r[1], r[2]
     for i in range(rows):
