@@ -469,9 +469,10 @@ def _lowest(k, m, n, reciprocal, spread, nlow, low, y, a, d, e, v, w, lam):
     least is then determined only to rounding × that ratio (the reciprocal pencil is not).  low, y,
     a (n, n), d, e, v, w (n,) scratch (a's rows also hold the dqds arrays).
 
-    The reduced matrix A is tridiagonalised; fewer than half its eigenvalues: the extreme ones by
-    :func:`_dqds_lowest` (the reciprocal pencil's largest μ as the lowest of ``c 1 − T``, c the
-    Gershgorin bound), else (or should dqds fail) all by :func:`_ql`."""
+    The reduced matrix A is tridiagonalised; fewer than half its eigenvalues and no coupling of the
+    tridiagonal negligible: the extreme ones by :func:`_dqds_lowest` (the reciprocal pencil's largest μ
+    as the lowest of ``c 1 − T``, c the Gershgorin bound), else (or should dqds fail) all by
+    :func:`_ql` (a split tridiagonal: dqds deflates only at its bottom block)."""
     if not _cholesky(k if reciprocal else m, n, low):
         return False
     _reduce(low, m if reciprocal else k, n, y, a)
@@ -480,7 +481,12 @@ def _lowest(k, m, n, reciprocal, spread, nlow, low, y, a, d, e, v, w, lam):
     for i in range(n):
         r = (abs(e[i]) if i > 0 else 0.0) + (abs(e[i + 1]) if i < n - 1 else 0.0)
         c = max(c, d[i] + r)
-    if 2 * nlow <= n and n >= 8:
+    split = False  # a negligible coupling (QL's test): dqds's shifts would aim at a block it cannot deflate
+    for i in range(1, n):
+        if abs(e[i]) <= _EPS * (abs(d[i - 1]) + abs(d[i])):
+            split = True
+            break
+    if 2 * nlow <= n and n >= 8 and not split:
         if reciprocal:
             for i in range(n):
                 v[i] = c - d[i]
