@@ -228,6 +228,12 @@ def test_pencil_solver_against_numpy():
     k[0, 0, 0] = -1.0  # not positive definite: code 2, NaN
     modal.pencil_lowest_batch(k, m, True, lam, code)
     assert code[0] == 2 and np.isnan(lam[0]).all() and (code[1:] == 0).all()
+    k[0, 0, 0] = np.inf  # an infinite stiffness or mass is refused, not taken to its limit
+    modal.pencil_lowest_batch(k, m, True, lam, code)
+    assert code[0] == 2 and np.isnan(lam[0]).all()
+    m[1, 2, 2] = np.inf
+    modal.pencil_lowest_batch(k, m, False, lam, code)
+    assert code[1] == 2 and np.isnan(lam[1]).all() and (code[2:] == 0).all()
 
 
 def test_rigid_body_inertia_matches():
@@ -274,8 +280,9 @@ def test_pencil_solver_split_and_repeated_spectra():
 
 def test_pencil_solver_near_degenerate_clusters():
     """The six lowest in a cluster of relative width 1e-10…1e-6 (where dqds's deflation alone left
-    errors of the cluster's width, up to 9e-9, and could report one eigenvalue twice for two): as
-    NumPy's to 1e-9, on both pencils; and a cluster of width 1e-9 in an 8×8 tridiagonal."""
+    errors of the cluster's width, up to 9e-9, and could report one eigenvalue twice for two), and
+    the lowest one or three where the cluster begins at the last of them: as NumPy's to 1e-9, on both
+    pencils; and a cluster of width 1e-9 in an 8×8 tridiagonal."""
     rng = np.random.default_rng(3)
     n, count = 20, 60
     code = np.empty(count, dtype=np.int64)
@@ -291,6 +298,19 @@ def test_pencil_solver_near_degenerate_clusters():
             lam = np.empty((count, 6))
             modal.pencil_lowest_batch(k, m, reciprocal, lam, code)
             assert (code == 0).all() and _relative(lam, want) < TOL, (gap, reciprocal)
+    for nlow in (1, 3):  # the cluster begins at the last one asked for: its neighbours are not reported
+        iso = 0.5 + 0.1 * np.arange(1, nlow)
+        low = 1.0 + 1e-8 * np.sort(rng.uniform(0.0, 8.0, (count, 6)), axis=1)
+        high = np.exp(rng.uniform(np.log(2.0), np.log(1e4), (count, n - 5 - nlow)))
+        lam_all = np.concatenate([np.broadcast_to(iso, (count, nlow - 1)), low, high], axis=1)
+        q, _ = np.linalg.qr(rng.standard_normal((count, n, n)))
+        k = (q * lam_all[:, None, :]) @ np.swapaxes(q, -1, -2)
+        k = 0.5 * (k + np.swapaxes(k, -1, -2))
+        want = np.linalg.eigvalsh(k)[:, :nlow]
+        for reciprocal in (False, True):
+            lam = np.empty((count, nlow))
+            modal.pencil_lowest_batch(k, m, reciprocal, lam, code)
+            assert (code == 0).all() and _relative(lam, want) < TOL, (nlow, reciprocal)
     rng = np.random.default_rng(1)
     for _ in range(3):
         d = 1.0 + 1e-9 * rng.uniform(0.1, 10.0, 8)

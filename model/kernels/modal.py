@@ -57,7 +57,7 @@ _EPS = 2.220446049250313e-16
 
 @jit
 def _cholesky(a, n, low):
-    """low (n, n) lower triangle with ``a = L Lᵀ``; False unless a is positive definite.  Within the
+    """low (n, n) lower triangle with ``a = L Lᵀ``; False unless a is positive definite (and finite).  Within the
     envelope of a (row i from its first nonzero column: L has no entry before it), the zero blocks
     of the robots' K and M skipped; the same arithmetic as without, term for term."""
     first = np.empty(n, dtype=np.int64)
@@ -73,7 +73,7 @@ def _cholesky(a, n, low):
         s = a[j, j]
         for k in range(fj, j):
             s -= low[j, k] * low[j, k]
-        if not s > 0.0:
+        if not (s > 0.0 and s < np.inf):  # NaN, not positive, or an infinite entry
             return False
         dj = np.sqrt(s)
         low[j, j] = dj
@@ -419,7 +419,8 @@ def _lowest_verified(d, e, n, k, got, found, out):
     eigenvalues up to the k-th of them (a Sturm count; a tie there: False) and, for each one within
     `CLUSTER` of a neighbour (where dqds's deflation can leave an error of the cluster's width), an
     eigenvalue of T of its index within `VERIFY_TOL` of it (two Sturm counts per group of values
-    within `VERIFY_TOL` of each other, which then hold the group's indices)."""
+    within `VERIFY_TOL` of each other, which then hold the group's indices) — the k-th's neighbour
+    may be the (k+1)-th eigenvalue, not reported: a count at the k-th + `CLUSTER` shows it."""
     for i in range(k):
         out[i] = np.inf
     for j in range(found):  # insertion into the k lowest
@@ -432,7 +433,8 @@ def _lowest_verified(d, e, n, k, got, found, out):
             out[i] = x
     top = out[k - 1]
     tol = 1e-10 * (abs(top) + abs(out[0])) + 1e-300
-    if _sturm_below(d, e, n, top + tol) != k:
+    upto, wide = _sturm_below2(d, e, n, top + tol, top + CLUSTER * abs(top) + 1e-300)
+    if upto != k:
         return False
     i = 0
     while i < k:  # groups of values within VERIFY_TOL of each other, checked together
@@ -441,7 +443,7 @@ def _lowest_verified(d, e, n, k, got, found, out):
             j += 1
         lo, hi = out[i], out[j]
         near = j > i or (i > 0 and lo - out[i - 1] <= CLUSTER * abs(lo)) or (
-            j < k - 1 and out[j + 1] - hi <= CLUSTER * abs(hi))
+            j < k - 1 and out[j + 1] - hi <= CLUSTER * abs(hi)) or (j == k - 1 and wide > k)
         if near:
             below, upto = _sturm_below2(d, e, n, lo - VERIFY_TOL * abs(lo) - 1e-300, hi + VERIFY_TOL * abs(hi) + 1e-300)
             if below > i or upto < j + 1:
