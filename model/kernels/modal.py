@@ -170,15 +170,6 @@ def _householder(a, n, d, e, v, w):
 
 
 @jit
-def _tridiagonal_eigenvalues(a, n, d, e, v, w):
-    """All eigenvalues (unsorted) into d (n,) of symmetric a (n, n) (both triangles; destroyed):
-    :func:`_householder` then :func:`_ql`; e, v, w (n,) scratch.  False if the iteration does not
-    converge."""
-    _householder(a, n, d, e, v, w)
-    return _ql(d, e, n)
-
-
-@jit
 def _ql(d, e, n):
     """Eigenvalues of the tridiagonal (d (n,) diagonal, e[1:] subdiagonal) into d, by the implicit QL
     iteration with Wilkinson shifts; False if it does not converge."""
@@ -232,25 +223,9 @@ def _ql(d, e, n):
 
 
 @jit
-def _sturm_below(d, e, n, x):
-    """How many eigenvalues of the tridiagonal (d, e[1:]) are below x (Sylvester's inertia of the
-    LDLᵀ pivots of T − x)."""
-    count = 0
-    q = d[0] - x
-    if q < 0.0:
-        count += 1
-    for i in range(1, n):
-        if q == 0.0:
-            q = _EPS * (abs(d[i - 1]) + abs(e[i]) + abs(x)) + 1e-300
-        q = d[i] - x - e[i] * e[i] / q
-        if q < 0.0:
-            count += 1
-    return count
-
-
-@jit
 def _sturm_below2(d, e, n, x, y):
-    """:func:`_sturm_below` at x and at y, the two recurrences in one pass (independent chains)."""
+    """How many eigenvalues of the tridiagonal (d, e[1:]) are below x and below y (Sylvester's inertia
+    of the LDLᵀ pivots of T − x and of T − y): the two recurrences in one pass (independent chains)."""
     cx = 0
     cy = 0
     qx = d[0] - x
