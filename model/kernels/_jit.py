@@ -118,13 +118,15 @@ class _KeyedCache(caching.FunctionCache):
     _impl_class = _KeyedImpl
 
 
-def jit(fn=None, *, fastmath=False):
+def jit(fn=None, *, fastmath=False, error_model="python"):
     """``numba.njit`` cached on disk in :func:`cache_folder`, or without a cache where none can be
     written; ``@jit`` or ``@jit(fastmath={"contract"})`` (only fused multiply-adds allowed: a product and
-    a sum rounded once instead of twice; no reordering)."""
+    a sum rounded once instead of twice; no reordering); ``error_model="numpy"``: a division by zero
+    gives ±inf or NaN (IEEE) instead of raising, so that a loop with divisions can be vectorised (the
+    function then checks its results for NaN itself)."""
     if fn is None:
-        return lambda f: jit(f, fastmath=fastmath)
-    dispatcher = numba.njit(cache=False, fastmath=fastmath)(fn)
+        return lambda f: jit(f, fastmath=fastmath, error_model=error_model)
+    dispatcher = numba.njit(cache=False, fastmath=fastmath, error_model=error_model)(fn)
     if cache_folder() is not None:
         try:
             dispatcher._cache = _KeyedCache(fn)  # what numba's own enable_caching() does

@@ -10,10 +10,12 @@ which the tests compare them with (1e-9 relative):
   reduced spectrum's Gershgorin bound is within `DIRECT_SPREAD` × the least ω² (so that the least is
   known to ~1e-11: M is block-diagonal, its factor and the reduction cheap), else the second;
 * A tridiagonalised by Householder reflections; fewer than half its eigenvalues wanted: the lowest
-  by dqds (:func:`_dqds_lowest`), accepted when Sturm counts show them to be the lowest and, in a
-  cluster (neighbours within `CLUSTER`), each within `VERIFY_TOL` of an eigenvalue of its index;
-  else (or should that fail) all by the implicit QL iteration with Wilkinson shifts, sorted: ω²
-  ascending, the lowest `nlow` kept;
+  (direct pencil) by Sturm counts and Laguerre's iteration at many shifts per pass
+  (:func:`model.kernels.sturm.sturm_lowest`, each value certified within 1e-10 by counts on both
+  sides of it); else, or should that not certify them, by dqds (:func:`_dqds_lowest`), accepted
+  when Sturm counts show them to be the lowest and, in a cluster (neighbours within `CLUSTER`), each
+  within `VERIFY_TOL` of an eigenvalue of its index; else (or should that fail) all by the implicit
+  QL iteration with Wilkinson shifts, sorted: ω² ascending, the lowest `nlow` kept;
 * the Delta's K and M assembled here too (:func:`delta_modal_batch`): closed-form inverse
   kinematics (DELTA.md §2), per limb the upper arm's Euler–Bernoulli elbow block (3.12)–(3.14) in
   F0, each bar an axial spring EA/L_b between the elbow and the platform, a compliant actuator's
@@ -36,6 +38,7 @@ from ._jit import jit
 from .delta import _beam_local, _rot_block, arm_frame, bar_screws, shaft_coupling
 from .delta import _ik as _delta_ik
 from .smg import _pi_joint_limb, posture_item
+from .sturm import sturm_lowest
 
 __all__ = ["pencil_lowest_batch", "delta_modal_batch", "smg_modal_batch", "DMASS_FIELDS", "MASSLESS_TOL"]
 
@@ -51,15 +54,19 @@ DIRECT_SPREAD = 1e5
 #: to lie within VERIFY_TOL (relative) of an eigenvalue of their index, else the QL iteration is used
 CLUSTER = 1e-5
 VERIFY_TOL = 1e-10
+#: up to this many lowest eigenvalues (of a tridiagonal of 12 or more) by :func:`model.kernels.sturm.sturm_lowest`
+STURM_MAX = 8
 _TWO_PI = 2.0 * np.pi
 _EPS = 2.220446049250313e-16
+_U = np.uint64  # an index that numba knows to be non-negative (no wraparound branch)
 
 
 @jit
 def _cholesky(a, n, low):
     """low (n, n) lower triangle with ``a = L Lᵀ``; False unless a is positive definite (and finite).  Within the
     envelope of a (row i from its first nonzero column: L has no entry before it), the zero blocks
-    of the robots' K and M skipped; the same arithmetic as without, term for term."""
+    of the robots' K and M skipped; the same arithmetic as without, term for term (indices unsigned,
+    as in :func:`_householder`)."""
     first = np.empty(n, dtype=np.int64)
     for i in range(n):
         f = i
@@ -69,25 +76,29 @@ def _cholesky(a, n, low):
                 break
         first[i] = f
     for j in range(n):
-        fj = first[j]
-        s = a[j, j]
+        uj = _U(j)
+        fj = first[uj]
+        s = a[uj, uj]
         for k in range(fj, j):
-            s -= low[j, k] * low[j, k]
+            uk = _U(k)
+            s -= low[uj, uk] * low[uj, uk]
         if not (s > 0.0 and s < np.inf):  # NaN, not positive, or an infinite entry
             return False
         dj = np.sqrt(s)
-        low[j, j] = dj
+        low[uj, uj] = dj
         for i in range(j + 1, n):
-            fi = first[i]
+            ui = _U(i)
+            fi = first[ui]
             if fi > j:
-                low[i, j] = 0.0
+                low[ui, uj] = 0.0
                 continue
-            s = a[i, j]
+            s = a[ui, uj]
             for k in range(max(fi, fj), j):
-                s -= low[i, k] * low[j, k]
-            low[i, j] = s / dj
+                uk = _U(k)
+                s -= low[ui, uk] * low[uj, uk]
+            low[ui, uj] = s / dj
         for i in range(j):
-            low[i, j] = 0.0
+            low[_U(i), uj] = 0.0
     return True
 
 
@@ -118,50 +129,62 @@ def _reduce(low, b, n, y, out):
             out[j, i] = v
 
 
-@jit
+@jit(fastmath={"contract"})
 def _householder(a, n, d, e, v, w):
     """The tridiagonal of symmetric a (n, n) (its lower triangle; destroyed) by Householder reflections
     (``A ← H A H``, H = 1 − τ v vᵀ, column by column, as LAPACK's dsytd2): diagonal d (n,),
-    subdiagonal e[1:] (e[i] couples i − 1 and i); v, w (n,) scratch."""
+    subdiagonal e[1:] (e[i] couples i − 1 and i); v, w (n,) scratch.  The indices are unsigned
+    (`_U`): numba then drops its negative-index wraparound, which kept loops that do not start at 0
+    from vectorising (1.5× faster); products and sums may fuse (fastmath "contract")."""
     for k in range(n - 2):
-        alpha = a[k + 1, k]
+        uk = _U(k)
+        k1 = uk + _U(1)
+        alpha = a[k1, uk]
         xn = 0.0
         for i in range(k + 2, n):
-            xn += a[i, k] * a[i, k]
-        d[k] = a[k, k]
+            ui = _U(i)
+            xn += a[ui, uk] * a[ui, uk]
+        d[uk] = a[uk, uk]
         if xn == 0.0:
-            e[k + 1] = alpha
+            e[k1] = alpha
             continue
         beta = np.sqrt(alpha * alpha + xn)
         if alpha >= 0.0:
             beta = -beta
         tau = (beta - alpha) / beta
         scal = 1.0 / (alpha - beta)
-        e[k + 1] = beta
-        v[k + 1] = 1.0
+        e[k1] = beta
+        v[k1] = 1.0
         for i in range(k + 2, n):
-            v[i] = a[i, k] * scal
+            ui = _U(i)
+            v[ui] = a[ui, uk] * scal
         for i in range(k + 1, n):
-            w[i] = 0.0
+            w[_U(i)] = 0.0
         for i in range(k + 1, n):  # p = A22 v from the lower triangle: row i's part and its transpose
-            vi = v[i]
-            acc = a[i, i] * vi
+            ui = _U(i)
+            vi = v[ui]
+            acc = a[ui, ui] * vi
             for j in range(k + 1, i):
-                aij = a[i, j]
-                acc += aij * v[j]
-                w[j] += aij * vi
-            w[i] += acc
+                uj = _U(j)
+                aij = a[ui, uj]
+                acc += aij * v[uj]
+                w[uj] += aij * vi
+            w[ui] += acc
         pv = 0.0
         for i in range(k + 1, n):
-            w[i] *= tau
-            pv += w[i] * v[i]
+            ui = _U(i)
+            w[ui] *= tau
+            pv += w[ui] * v[ui]
         half = 0.5 * tau * pv
         for i in range(k + 1, n):  # w = p − (τ/2)(pᵀv) v
-            w[i] -= half * v[i]
+            ui = _U(i)
+            w[ui] -= half * v[ui]
         for i in range(k + 1, n):  # A22 −= v wᵀ + w vᵀ (its lower triangle)
-            vi, wi = v[i], w[i]
+            ui = _U(i)
+            vi, wi = v[ui], w[ui]
             for j in range(k + 1, i + 1):
-                a[i, j] -= vi * w[j] + wi * v[j]
+                uj = _U(j)
+                a[ui, uj] -= vi * w[uj] + wi * v[uj]
     if n >= 2:
         d[n - 2] = a[n - 2, n - 2]
         e[n - 1] = a[n - 1, n - 2]
@@ -447,9 +470,11 @@ def _lowest(k, m, n, reciprocal, spread, nlow, low, y, a, d, e, v, w, lam):
     a (n, n), d, e, v, w (n,) scratch (a's rows also hold the dqds arrays).
 
     The reduced matrix A is tridiagonalised; fewer than half its eigenvalues and no coupling of the
-    tridiagonal negligible: the extreme ones by :func:`_dqds_lowest` (the reciprocal pencil's largest μ
-    as the lowest of ``c 1 − T``, c the Gershgorin bound), else (or should dqds fail) all by
-    :func:`_ql` (a split tridiagonal: dqds deflates only at its bottom block)."""
+    tridiagonal negligible: the lowest by :func:`model.kernels.sturm.sturm_lowest` (direct pencil, up
+    to `STURM_MAX` of them, n ≥ 12; its scratch in low and y, no longer needed), else or should it not
+    certify them by :func:`_dqds_lowest` (the reciprocal pencil's largest μ as the lowest of
+    ``c 1 − T``, c the Gershgorin bound: μ near 0 needs dqds's relative accuracy in c − μ), else (or
+    should dqds fail) all by :func:`_ql` (a split tridiagonal: dqds deflates only at its bottom block)."""
     if not _cholesky(k if reciprocal else m, n, low):
         return False
     _reduce(low, m if reciprocal else k, n, y, a)
@@ -470,15 +495,20 @@ def _lowest(k, m, n, reciprocal, spread, nlow, low, y, a, d, e, v, w, lam):
         else:
             for i in range(n):
                 v[i] = d[i]
-        er = a[5]
-        for i in range(n):
-            er[i] = e[i]
-        if v[0] < v[n - 1]:  # the least at the bottom, where dqds deflates (as LAPACK's dlasq flips)
-            for i in range(n // 2):
-                v[i], v[n - 1 - i] = v[n - 1 - i], v[i]
-            for i in range(1, n):
-                er[i] = e[n - i]
-        if _dqds_lowest(v, er, n, nlow, w, a[0], a[1], a[2], a[3], a[4]):
+        found = False
+        if n >= 12 and nlow <= STURM_MAX and not reciprocal:  # Sturm counts and Laguerre's steps
+            found = sturm_lowest(v, e, n, nlow, w, y.reshape(n * n), low.reshape(n * n))
+        if not found:
+            er = a[5]
+            for i in range(n):
+                er[i] = e[i]
+            if v[0] < v[n - 1]:  # the least at the bottom, where dqds deflates (as LAPACK's dlasq flips)
+                for i in range(n // 2):
+                    v[i], v[n - 1 - i] = v[n - 1 - i], v[i]
+                for i in range(1, n):
+                    er[i] = e[n - i]
+            found = _dqds_lowest(v, er, n, nlow, w, a[0], a[1], a[2], a[3], a[4])
+        if found:
             if reciprocal:
                 top = c - w[0]
                 for i in range(nlow):
