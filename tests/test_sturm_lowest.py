@@ -87,16 +87,35 @@ def test_clusters_and_repeated_eigenvalues(width):
 
 
 def test_what_cannot_be_certified_is_refused():
-    rng = np.random.default_rng(3)
+    """Non-finite entries anywhere (a NaN coupling once slipped past a min/max guard and was
+    certified by chance), a norm outside the range where b² and H = Σ 1/(σ − λ)² stay finite (at
+    1e154 the squares overflowed and every count became n; at 1e-300 the absolute floor of the
+    tolerance covered the spectrum), eigenvalues below 1e-9 ‖T‖ (1e-10 of them is below the counts'
+    rounding) and bad k: False, for dqds or QL to take over."""
+    rng = np.random.default_rng(1)
+    for n in (12, 20, 40):
+        for shift in (0.0, 100.0, 1e4):
+            d, e = _tridiagonal(np.sort(rng.uniform(1.0, 10.0, n)) + shift, rng)
+            assert _solve(d, e, 6)[0]
+            for bad in (np.nan, np.inf, -np.inf):
+                for i in range(n):
+                    for k in (1, 3, 8):
+                        dd = d.copy()
+                        dd[i] = bad
+                        assert not _solve(dd, e, k)[0], (n, bad, "d", i, k)
+                        if i > 0:
+                            ee = e.copy()
+                            ee[i] = bad
+                            assert not _solve(d, ee, k)[0], (n, bad, "e", i, k)
     d, e = _tridiagonal(np.sort(rng.uniform(1.0, 9.0, 16)), rng)
-    assert _solve(d, e, 6)[0]
-    for bad in (np.nan, np.inf):
-        dd = d.copy()
-        dd[4] = bad
-        assert not _solve(dd, e, 6)[0]
-        ee = e.copy()
-        ee[5] = bad
-        assert not _solve(d, ee, 6)[0]
+    for scale in (1e-300, 1e-200, 1e-145, 1e145, 1e154, 1e300):
+        assert not _solve(d * scale, e * scale, 6)[0], scale
+    for scale in (1e-120, 1e120):  # inside the range: certified and right
+        ok, out = _solve(d * scale, e * scale, 6)
+        assert ok and np.all(_errors(d * scale, e * scale, 6, out)[0] <= 1.0), scale
+    lam = np.exp(np.linspace(0.0, np.log(1e11), 16))  # λ_0 = 1e-11 ‖T‖
+    dg, eg = _tridiagonal(lam, rng)
+    assert not _solve(dg, eg, 3)[0]
     st_len, tw_len = sturm.scratch_sizes(6, 16)
     out = np.empty(17)
     assert not sturm.sturm_lowest(d, e, 16, 17, out, np.empty(7 * sturm.LANES), np.empty(13 * 17 + 16))

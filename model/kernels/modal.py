@@ -104,8 +104,9 @@ def _cholesky(a, n, low):
 
 @jit
 def _reduce(low, b, n, y, out):
-    """out = L⁻¹ B L⁻ᵀ (n, n), symmetrised, for symmetric b; y (n, n) scratch.  Zero entries of
-    L (the block sparsity of the robots' K and M) are skipped."""
+    """out = L⁻¹ B L⁻ᵀ (n, n) for symmetric b, its lower triangle exact (what :func:`_householder`
+    reads; the upper one is the same product rounded in the other order, not symmetrised); y (n, n)
+    scratch.  Zero entries of L (the block sparsity of the robots' K and M) are skipped."""
     for rep in range(2):
         src = b if rep == 0 else y
         dst = y if rep == 0 else out
@@ -122,20 +123,15 @@ def _reduce(low, b, n, y, out):
             inv = 1.0 / low[i, i]
             for c in range(n):
                 dst[i, c] *= inv
-    for i in range(n):
-        for j in range(i):
-            v = 0.5 * (out[i, j] + out[j, i])
-            out[i, j] = v
-            out[j, i] = v
 
 
-@jit(fastmath={"contract"})
+@jit
 def _householder(a, n, d, e, v, w):
     """The tridiagonal of symmetric a (n, n) (its lower triangle; destroyed) by Householder reflections
     (``A ← H A H``, H = 1 − τ v vᵀ, column by column, as LAPACK's dsytd2): diagonal d (n,),
     subdiagonal e[1:] (e[i] couples i − 1 and i); v, w (n,) scratch.  The indices are unsigned
-    (`_U`): numba then drops its negative-index wraparound, which kept loops that do not start at 0
-    from vectorising (1.5× faster); products and sums may fuse (fastmath "contract")."""
+    (`_U`): numba then emits no negative-index wraparound, whose branches in every access of loops
+    that do not start at 0 cost a third of the time (the arithmetic is unchanged)."""
     for k in range(n - 2):
         uk = _U(k)
         k1 = uk + _U(1)

@@ -18,9 +18,18 @@ yet) takes the step for a root of multiplicity g.  A target is *certified* when
 * counts ≤ j and ≥ j + 1 hold at two shifts within `TOLERANCE` of each other (a cluster that
   counts do not resolve at that width: its members get the same value, each within it).
 
-Anything else (no certificate within `MAX_PASSES`, counts that contradict each other, NaN) returns
-False and the caller uses its other solver.  Pass 0 is 0 and a geometric grid up from the least
-diagonal entry (an upper bound of λ_0), which places most targets next to a shift at once.
+Anything else (no certificate within `MAX_PASSES`, counts that contradict each other, a non-finite
+entry, a norm outside [`SAFE_MIN`, `SAFE_MAX`] where b² or H would under- or overflow, an
+eigenvalue below `SPREAD_MAX` ‖T‖, where 1e-10 of it is below the counts' rounding) returns False
+and the caller uses its other solver.  Pass 0 is 0 and a geometric grid up from the least diagonal
+entry (an upper bound of λ_0), which places most targets next to a shift at once.
+
+The counts are backward stable (exact for a T within a few ε‖T‖); G and H are not at a shift
+within ~1e-11 of an eigenvalue of a leading submatrix, where a computed Laguerre bound can fall
+~1e-9 on the wrong side of λ_j (a review constructed one).  A single eigenvalue is still certified
+right (the other bound is then exact and the two disagree); two that the counts do not separate,
+inside a pair with both bounds so perturbed, are the case this does not exclude — not met in
+30 000 fuzzed solves, and each value is in any case within its two counts' shifts.
 """
 
 from __future__ import annotations
@@ -29,7 +38,7 @@ import numpy as np
 
 from ._jit import jit
 
-__all__ = ["LANES", "TOLERANCE", "sturm_lowest", "scratch_sizes"]
+__all__ = ["LANES", "TOLERANCE", "SAFE_MIN", "SAFE_MAX", "sturm_lowest", "scratch_sizes"]
 
 #: shifts per pass (the field-major scratch's row length)
 LANES = 16
@@ -46,6 +55,12 @@ GRID_BELOW = 4.0
 GRID_RATIO = 1.4
 GRID = 15
 MAX_PASSES = 40
+#: T's norm (its Gershgorin bound) within this range, else False (b² and H would under- or overflow)
+SAFE_MIN = 1e-140
+SAFE_MAX = 1e140
+#: an eigenvalue below this × the Gershgorin bound is not certified at `TOLERANCE` (the counts are
+#: exact only to ~ε‖T‖): False at once rather than after `MAX_PASSES` (dqds has the relative accuracy)
+SPREAD_MAX = 1e-9
 _TINY = 1e-300
 # the per-target fields of the scratch tw (each k long)
 _LO, _HI, _LOC, _HIC, _OS, _OC, _OG, _OH, _EST, _UNC, _STATE, _LANE, _MULT, _RECLOSE = range(14)
@@ -133,6 +148,9 @@ def sturm_lowest(d, e, n, k, out, st, tw):
     False when that fails (out then undefined).  st, tw scratch of :func:`scratch_sizes` (flat)."""
     if k < 1 or k > n:
         return False
+    for i in range(n):  # every entry finite (numba's min and max would pass a NaN over)
+        if not (abs(d[i]) < np.inf and (i == 0 or abs(e[i]) < np.inf)):
+            return False
     gl = d[0]
     gu = d[0]
     dmin = d[0]
@@ -144,7 +162,8 @@ def sturm_lowest(d, e, n, k, out, st, tw):
         dmin = min(dmin, d[i])
         if i > 0:
             bmax = max(bmax, e[i] * e[i])
-    if not (gl > -np.inf and gu < np.inf):
+    norm = max(abs(gl), abs(gu))
+    if not (norm >= SAFE_MIN and norm <= SAFE_MAX):  # the squares and H = Σ 1/(σ − λ)² in range
         return False
     b2 = tw[_NF * k:_NF * k + n]
     b2[0] = 0.0
@@ -191,7 +210,7 @@ def sturm_lowest(d, e, n, k, out, st, tw):
             _origins_from_grid(st, m, n, k, tw)
         else:
             _take_results(st, n, k, out, tw)
-        m = _plan(st, gu, n, k, out, tw)
+        m = _plan(st, gu, norm, n, k, out, tw)
         if m < 0:
             return False
         if m == 0:
@@ -282,7 +301,7 @@ def _done(tw, k, j, value, width):
 
 
 @jit(error_model="numpy")
-def _plan(st, gu, n, k, out, tw):
+def _plan(st, gu, norm, n, k, out, tw):
     """The next pass's shifts into st[:m]; m, 0 when every target is done, −1 on contradicting counts
     (an empty bracket)."""
     m = 0
@@ -292,6 +311,8 @@ def _plan(st, gu, n, k, out, tw):
             continue
         lo, hi = tw[_LO * k + j], tw[_HI * k + j]
         if not lo < hi:
+            return -1
+        if max(abs(lo), abs(hi)) < SPREAD_MAX * norm:  # 1e-10 relative beyond the counts' rounding
             return -1
         off = 0.25 * TOLERANCE * max(abs(lo), abs(hi)) + _TINY
         est = tw[_EST * k + j]
