@@ -26,10 +26,10 @@ entry (an upper bound of λ_0), which places most targets next to a shift at onc
 
 The counts are backward stable (exact for a T within a few ε‖T‖); G and H are not at a shift
 within ~1e-11 of an eigenvalue of a leading submatrix, where a computed Laguerre bound can fall
-~1e-9 on the wrong side of λ_j (a review constructed one).  A single eigenvalue is still certified
-right (the other bound is then exact and the two disagree); two that the counts do not separate,
-inside a pair with both bounds so perturbed, are the case this does not exclude — not met in
-30 000 fuzzed solves, and each value is in any case within its two counts' shifts.
+~1e-9 on the wrong side of λ_j (a review constructed one).  So the bounds certify only a pair of
+shifts with λ_j alone between them (counts exactly j and j + 1): the other bound is then exact, and
+a perturbed one disagrees with it; eigenvalues that the counts do not separate are certified by the
+counts alone (two shifts within `TOLERANCE`).
 """
 
 from __future__ import annotations
@@ -269,11 +269,14 @@ def _take_results(st, n, k, out, tw):
             est = tw[_EST * k + j]
             if ca <= j and cb >= j + 1:
                 # λ_ca ≤ … ≤ λ_j ≤ … ≤ λ_(cb − 1) lie between Laguerre's bounds ba (≤ the first
-                # eigenvalue right of sa) and bb (≥ the first left of sb)
+                # eigenvalue right of sa) and bb (≥ the first left of sb); taken only with λ_j alone
+                # between the shifts: the bounds' rounding (G and H near a leading submatrix's
+                # eigenvalue) can then shift one of them, never both the same way
                 ba = _laguerre(sa, st[2 * LANES + lane], st[3 * LANES + lane], n, 1.0, True)
                 bb = _laguerre(sb, st[2 * LANES + lane + 1], st[3 * LANES + lane + 1], n, 1.0, False)
                 inside = sa <= ba and ba <= sb and sa <= bb and bb <= sb
-                if inside and abs(bb - ba) <= TOLERANCE * abs(ba) + _TINY:
+                alone = ca == j and cb == j + 1
+                if alone and inside and abs(bb - ba) <= TOLERANCE * abs(ba) + _TINY:
                     out[j] = 0.5 * (ba + bb)  # the bounds agree to rounding (either may lead)
                     _done(tw, k, j, out[j], abs(bb - ba))
                     continue
