@@ -246,6 +246,7 @@ def delta_stiffness_batch(dgeo, u, t, poses, k_out, theta_out, code_out):
         shaft = np.isfinite(k_theta)
         n = 7 if shaft else 6
         kb = g[10] / lb
+        _beam_local(la, g[6], g[7], g[9], g[8], kl)  # the upper arm in its frame: one per design
         for ip in range(npose):
             p = poses[0 if shared else d, ip]
             th = theta_out[d, ip]
@@ -257,7 +258,6 @@ def delta_stiffness_batch(dgeo, u, t, poses, k_out, theta_out, code_out):
                 pcz = p[2] - h
                 for k in range(3):
                     xa0, xa1, xa2, z0, z1, z2 = arm_frame(th[k], u[k], t[k], rot)
-                    _beam_local(la, g[6], g[7], g[9], g[8], kl)
                     for bi in range(2):  # the elbow's block of the arm, in F0
                         for bj in range(2):
                             _rot_block(rot, kl, 6 + 3 * bi, 6 + 3 * bj, a, 3 * bi, 3 * bj)

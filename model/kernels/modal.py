@@ -618,6 +618,7 @@ def delta_modal_batch(dgeo, dmass, u, t, poses, lumped, lam_out, code_out, mdiag
         kb = g[10] / lb
         half_arm = 0.5 * q[14] if lumped else 0.0
         half_bar = 0.5 * q[15] if lumped else 0.0
+        _beam_local(la, g[6], g[7], g[9], g[8], kl)  # the upper arm in its frame: one per design
         for ip in range(npose):
             p = poses[0 if shared else d, ip]
             lam = lam_out[d, ip]
@@ -631,7 +632,6 @@ def delta_modal_batch(dgeo, dmass, u, t, poses, lumped, lam_out, code_out, mdiag
                 for k in range(3):
                     o = 6 * k
                     xa0, xa1, xa2, z0, z1, z2 = arm_frame(th[k], u[k], t[k], rot)
-                    _beam_local(la, g[6], g[7], g[9], g[8], kl)
                     for bi in range(2):  # the arm's elbow block in F0: R kl[E, E] Rᵀ
                         for bj in range(2):
                             _rot_block(rot, kl, 6 + 3 * bi, 6 + 3 * bj, kk, o + 3 * bi, o + 3 * bj)
