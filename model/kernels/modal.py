@@ -38,7 +38,7 @@ from ._jit import jit
 from .delta import _beam_local, _rot_block, arm_frame, bar_screws, shaft_coupling
 from .delta import _ik as _delta_ik
 from .smg import _pi_joint_limb, posture_item
-from .sturm import sturm_lowest
+from .sturm import sort_ascending, sturm_lowest
 
 __all__ = ["pencil_lowest_batch", "delta_modal_batch", "smg_modal_batch", "DMASS_FIELDS", "MASSLESS_TOL"]
 
@@ -447,17 +447,6 @@ def _lowest_verified(d, e, n, k, got, found, out):
 
 
 @jit
-def _sort(d, n):
-    for i in range(1, n):
-        v = d[i]
-        j = i - 1
-        while j >= 0 and d[j] > v:
-            d[j + 1] = d[j]
-            j -= 1
-        d[j + 1] = v
-
-
-@jit
 def _lowest(k, m, n, reciprocal, spread, nlow, low, y, a, d, e, v, w, lam):
     """The lowest `nlow` ω² of ``K v = ω² M v`` (k, m (n, n)) into lam, ascending; False when the
     factored matrix (K with `reciprocal`, else M) is not positive definite, or (direct pencil,
@@ -518,7 +507,7 @@ def _lowest(k, m, n, reciprocal, spread, nlow, low, y, a, d, e, v, w, lam):
             return True
     if not _ql(d, e, n):
         return False
-    _sort(d, n)
+    sort_ascending(d, n)
     if not reciprocal and spread > 0.0 and not c <= spread * d[0]:
         return False
     if reciprocal:  # μ descending: the lowest ω first; massless directions (μ ≈ 0) at +inf

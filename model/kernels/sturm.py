@@ -11,7 +11,8 @@ From a shift σ with no eigenvalue between it and λ_j, Laguerre's step
 matrix of real eigenvalues: x lies between σ and λ_j); the other targets' current estimates are
 deflated from G and H where they are known well enough, which keeps the step aimed at λ_j when a
 neighbour is closer to σ; a cluster of g eigenvalues within `CLUSTER_WIDTH` (no count between them
-yet) takes the step for a root of multiplicity g.  A target is *certified* when
+yet), or one where G²/H from the shift shows a multiple root, takes the step for a root of that
+multiplicity.  A target is *certified* when
 
 * two shifts just below and just above it have counts j and j + 1 and Laguerre's bounds from them
   (below: ≤ λ_j, above: ≥ λ_j) agree within `TOLERANCE` (relative): the value is their mean; or
@@ -38,7 +39,7 @@ import numpy as np
 
 from ._jit import jit
 
-__all__ = ["LANES", "TOLERANCE", "SAFE_MIN", "SAFE_MAX", "sturm_lowest", "scratch_sizes"]
+__all__ = ["LANES", "TOLERANCE", "SAFE_MIN", "SAFE_MAX", "sturm_lowest", "scratch_sizes", "sort_ascending"]
 
 #: shifts per pass (the field-major scratch's row length)
 LANES = 16
@@ -214,7 +215,7 @@ def sturm_lowest(d, e, n, k, out, st, tw):
         if m < 0:
             return False
         if m == 0:
-            _sort(out, k)
+            sort_ascending(out, k)
             return True
     return False
 
@@ -397,7 +398,8 @@ def _plan(st, gu, norm, n, k, out, tw):
 
 
 @jit
-def _sort(x, k):
+def sort_ascending(x, k):
+    """x[:k] sorted ascending in place (insertion: k is small)."""
     for i in range(1, k):
         v = x[i]
         j = i - 1
