@@ -116,7 +116,7 @@ def test_what_cannot_be_certified_is_refused():
     lam = np.exp(np.linspace(0.0, np.log(1e11), 16))  # λ_0 = 1e-11 ‖T‖
     dg, eg = _tridiagonal(lam, rng)
     assert not _solve(dg, eg, 3)[0]
-    st_len, tw_len = sturm.scratch_sizes(6, 16)
     out = np.empty(17)
-    assert not sturm.sturm_lowest(d, e, 16, 17, out, np.empty(7 * sturm.LANES), np.empty(13 * 17 + 16))
-    assert not sturm.sturm_lowest(d, e, 16, 0, out, np.empty(st_len), np.empty(tw_len))
+    for k in (17, 0):  # more than n, none
+        st_len, tw_len = sturm.scratch_sizes(max(k, 1), 16)
+        assert not sturm.sturm_lowest(d, e, 16, k, out, np.empty(st_len), np.empty(tw_len))
