@@ -115,3 +115,43 @@ def test_requests_that_cannot_be_met_are_refused():
         evaluate_population(batch, frequency=("cycle_min",))
     with pytest.raises(ValueError, match="unknown mode 'peak'"):
         evaluate_population(batch, frequency=("peak",))
+
+
+def test_the_cycles_reachability_test_is_the_postures_status_zero():
+    """`posture_ok` (the angles' cosines and sines by sum formulas) against `posture_item`'s status
+    (the angles by inverse trigonometric functions): the same verdict on every design-pose, among
+    them unreachable ones, invalid designs and the flattened design's poses across its tolerance."""
+    from model.kernels.smg import posture_item, posture_ok
+
+    batch, flat = _batch()
+    rng = np.random.default_rng(5)
+    codes = []
+    for b, n in ((batch, 41), (flat, 2001)):
+        geo = b.kernel_arrays[0]
+        poses = np.stack([cycle_poses(b.reference_pose[d], 2.0, n) for d in range(len(b))])
+        poses[:, ::3, :3] += rng.normal(0.0, 0.1, poses[:, ::3, :3].shape)  # some out of reach
+        th, sh = np.empty((2, 4)), np.empty((2, 2))
+        for d in range(len(b)):
+            ca, sa = np.cos(geo[d, 9:13]), np.sin(geo[d, 9:13])
+            for pose in poses[d]:
+                code = posture_item(geo[d], pose, th, sh)
+                assert posture_ok(geo[d], pose, ca, sa) == (code == 0), (d, pose, code)
+                codes.append(code)
+    codes = np.array(codes)
+    assert {0, 1, 2}.issubset(set(codes)) and np.sum(codes >= 4) > 10  # the cases the test is for
+    # at the flattened test's edge: bisect between the flat design's last ok and first flattened pose,
+    # then poses 1e-9 … 1e-2 of that interval on either side of the edge
+    geo = flat.kernel_arrays[0][0]
+    ca, sa = np.cos(geo[9:13]), np.sin(geo[9:13])
+    poses = cycle_poses(flat.reference_pose[0], 2.0, 2001)
+    status = np.array([posture_item(geo, p, th, sh) for p in poses])
+    i = int(np.flatnonzero((status[:-1] == 0) & (status[1:] >= 4))[0])
+    lo, hi = 0.0, 1.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if posture_item(geo, poses[i] + mid * (poses[i + 1] - poses[i]), th, sh) == 0 else (lo, mid)
+    for off in np.concatenate([-np.logspace(-9, -2, 40), np.logspace(-9, -2, 40)]):
+        pose = poses[i] + (lo + off) * (poses[i + 1] - poses[i])
+        code = posture_item(geo, pose, th, sh)
+        assert code == (0 if off < 0 else status[i + 1]), off
+        assert posture_ok(geo, pose, ca, sa) == (code == 0), off

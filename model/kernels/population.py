@@ -3,7 +3,8 @@ reference pose, the test cycle's postures (reachability, or with `cycle_stiffnes
 indices at every cycle pose, reduced to their least and mean values over the evaluable poses) and
 the workspace volume, from the batch packed once (:attr:`model.smg.batch.DesignBatch.kernel_arrays`).
 The same computations as the separate calls it replaces (:func:`model.kernels.smg.smg_stiffness_batch`
-on each design's poses, :func:`model.kernels.smg.posture_item`, :func:`model.kernels.indices.indices_one`,
+on each design's poses, :func:`model.kernels.smg.posture_item` (here its ok-ness alone,
+:func:`model.kernels.smg.posture_ok`), :func:`model.kernels.indices.indices_one`,
 :func:`model.kernels.workspace.workspace_item`), which the tests compare it with; status codes as
 :mod:`model.kernels.smg`'s."""
 
@@ -13,7 +14,7 @@ import numpy as np
 
 from ._jit import jit
 from .indices import indices_one
-from .smg import posture_item, smg_stiffness_batch
+from .smg import posture_ok, smg_stiffness_batch
 from .workspace import workspace_item
 
 __all__ = ["smg_population_batch"]
@@ -37,11 +38,13 @@ def smg_population_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, ref_poses, 
     shear = np.empty((1, width, 2, 2))
     margin = np.empty((1, width))
     code = np.empty((1, width), dtype=np.int64)
-    th = np.empty((2, 4))
-    sh = np.empty((2, 2))
+    ca = np.empty(4)
+    sa = np.empty(4)
     s4 = np.empty(4)
     for d in range(nd):
         g = geo[d]
+        for i in range(4):
+            ca[i], sa[i] = np.cos(g[9 + i]), np.sin(g[9 + i])
         dk = 0 if kart_p.shape[0] == 1 else d
         for i in range(4):
             poses[0, 0, i] = ref_poses[d, i]
@@ -65,7 +68,7 @@ def smg_population_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, ref_poses, 
                         cycle_scal[d, 0, i] = min(cycle_scal[d, 0, i], s4[i])
                         cycle_scal[d, 1, i] += s4[i]
             else:
-                c = posture_item(g, cycle_poses[d, ip], th, sh)
+                c = 0 if posture_ok(g, cycle_poses[d, ip], ca, sa) else 1
             if c == 0:
                 count += 1
         cycle_ok[d] = count / nc if nc else np.nan

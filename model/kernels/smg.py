@@ -30,8 +30,8 @@ import numpy as np
 
 from ._jit import jit
 
-__all__ = ["smg_stiffness_batch", "posture_item", "GEO_FIELDS", "STATUS_OK", "STATUS_DESIGN", "STATUS_UNREACHABLE",
-           "STATUS_FLAT", "STATUS_SINGULAR"]
+__all__ = ["smg_stiffness_batch", "posture_item", "posture_ok", "GEO_FIELDS", "STATUS_OK", "STATUS_DESIGN",
+           "STATUS_UNREACHABLE", "STATUS_FLAT", "STATUS_SINGULAR"]
 
 #: the per-design row of `geo`: the §4 lengths, α (limb I prox, dist, limb II prox, dist), valid
 GEO_FIELDS = ("l0", "l1", "a1", "l2", "l3", "w_II", "a_II", "a_I", "h", "alpha_I_p", "alpha_I_d", "alpha_II_p",
@@ -265,6 +265,43 @@ def posture_item(g, pose, th, shear):
             if code == 0 and abs(np.cos(sh)) < FLATTENED_TOL:
                 code = STATUS_FLAT + 2 * j + k
     return code
+
+
+@jit
+def posture_ok(g, pose, ca, sa):
+    """Whether :func:`posture_item` would return 0 (the design valid, both limbs reaching the pose,
+    no Π-joint flattened), without the angles: the elbow's cos D and sin D = √(1 − cos² D) give
+    cos θ2, sin θ2 and cos θ3, sin θ3 by the sum formulas (θ2 = atan2(v, r) + atan2(l3 sin D,
+    l2 + l3 cos D), whose second vector has the length of the first), and the flattened test
+    |cos(θ − α − 90°)| = |sin θ cos α − cos θ sin α| < FLATTENED_TOL; ca, sa (4,) the cosines and
+    sines of α (limb I proximal, distal, limb II proximal, distal).  One square root and one
+    division per limb instead of six inverse and direct trigonometric functions; equal to
+    :func:`posture_item`'s test but for rounding (~1e-16) at the tolerance's edge."""
+    if g[13] == 0.0:
+        return False
+    l0, l1, a1, l2, l3, w_ii, a_ii, a_i, h = g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7], g[8]
+    mx, my = np.cos(pose[3]), np.sin(pose[3])
+    tx, ty, tz = pose[0], pose[1], pose[2] - h
+    for j in range(2):
+        arm = -a_i if j == 0 else a_ii
+        dx = tx + arm * mx - (0.0 if j == 0 else l0)
+        dy = ty + arm * my
+        rho = np.hypot(dx, dy)
+        r = rho - l1 - (0.0 if j == 0 else w_ii)
+        v = tz - a1
+        c = (r * r + v * v - l2 * l2 - l3 * l3) / (2 * l2 * l3)
+        if not (np.isfinite(c) and abs(c) < 1.0 - 1e-12 and rho > 1e-12):
+            return False
+        s = np.sqrt(1.0 - c * c)
+        p, q = l2 + l3 * c, l3 * s
+        inv = 1.0 / (r * r + v * v)
+        c2, s2 = (r * p - v * q) * inv, (v * p + r * q) * inv
+        c3, s3 = c2 * c + s2 * s, s2 * c - c2 * s
+        if abs(s2 * ca[2 * j] - c2 * sa[2 * j]) < FLATTENED_TOL:
+            return False
+        if abs(s3 * ca[2 * j + 1] - c3 * sa[2 * j + 1]) < FLATTENED_TOL:
+            return False
+    return True
 
 
 @jit
