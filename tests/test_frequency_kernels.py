@@ -236,6 +236,47 @@ def test_pencil_solver_against_numpy():
     assert code[1] == 2 and np.isnan(lam[1]).all() and (code[2:] == 0).all()
 
 
+def test_pencil_solver_sparse_mass_matrices():
+    """The factor and the reduction follow M's sparsity (the robots' M are nearly diagonal): diagonal,
+    block-diagonal, banded, arrow-shaped (a dense first column: the factor fills in below it), a dense
+    last row, random sparsity with fill-in; K dense or sparse; against NumPy; a NaN or an infinite
+    entry off the diagonal (where a dense factor would have read it) refused."""
+    rng = np.random.default_rng(8)
+    n, count = 24, 30
+
+    def spd(mask):
+        a = rng.standard_normal((count, n, n)) * mask
+        s = a + np.swapaxes(a, -1, -2)
+        return s + (np.abs(s).sum(axis=-1, keepdims=True) + 0.5) * np.eye(n)  # diagonally dominant
+
+    ij = np.add.outer(np.arange(n), -np.arange(n))
+    blocks = np.kron(np.eye(4), np.ones((6, 6)))
+    arrow = (np.eye(n) + np.eye(n)[:, :1] + np.eye(n)[:1]) > 0
+    last = (np.eye(n) + np.eye(n)[:, -1:] + np.eye(n)[-1:]) > 0
+    patterns = {"diagonal": np.eye(n), "blocks": blocks, "band": np.abs(ij) <= 2, "arrow": arrow,
+                "last row": last, "random": rng.random((n, n)) < 0.08}
+    for name, mask in patterns.items():
+        mask = np.asarray(mask, float)
+        m = spd(np.maximum(mask, mask.T))
+        for k in (spd(np.ones((n, n))), spd(np.maximum(blocks, arrow))):
+            want = np.linalg.eigvalsh(np.linalg.inv(np.linalg.cholesky(m)) @ k
+                                      @ np.linalg.inv(np.linalg.cholesky(m)).swapaxes(-1, -2))
+            for width in (6, n):
+                lam = np.empty((count, width))
+                code = np.empty(count, dtype=np.int64)
+                modal.pencil_lowest_batch(k, m, False, lam, code)
+                assert (code == 0).all(), name
+                assert _relative(lam, want[:, :width]) < TOL, name
+            lam = np.empty((count, n))
+            modal.pencil_lowest_batch(m, k, True, lam, code)  # the reciprocal pencil factors the sparse one
+            assert (code == 0).all() and _relative(lam, 1.0 / want[:, ::-1]) < TOL, name
+        for bad in (np.nan, np.inf):
+            mb = m.copy()
+            mb[0, n - 1, 0] = mb[0, 0, n - 1] = bad
+            modal.pencil_lowest_batch(k, mb, False, lam, code)
+            assert code[0] == 2 and np.isnan(lam[0]).all() and (code[1:] == 0).all(), (name, bad)
+
+
 def test_rigid_body_inertia_matches():
     """The kernels' body inertia ``Wᵀ diag(I_c, m 1) W`` equals model.inertia.rigid_body_inertia."""
     rng = np.random.default_rng(4)

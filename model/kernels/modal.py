@@ -62,67 +62,79 @@ _U = np.uint64  # an index that numba knows to be non-negative (no wraparound br
 
 
 @jit
-def _cholesky(a, n, low):
-    """low (n, n) lower triangle with ``a = L Lᵀ``; False unless a is positive definite (and finite).  Within the
-    envelope of a (row i from its first nonzero column: L has no entry before it), the zero blocks
-    of the robots' K and M skipped; the same arithmetic as without, term for term (indices unsigned,
-    as in :func:`_householder`)."""
-    first = np.empty(n, dtype=np.int64)
+def _cholesky(a, n, low, nz):
+    """low (n, n) with ``a = L Lᵀ`` (its strict upper triangle zero) and nz (n + 1, n) int64 L's
+    sparsity: row i's nonzero columns j < i ascending in ``nz[i, :nz[n, i]]``; False unless a is
+    positive definite (and finite).  Row by row (``l_ij = (a_ij − Σ_k l_ik l_jk) / l_jj``, k over row
+    j's nonzeros), from row i's first nonzero column of a (L has no entry before it): the robots' M
+    are nearly diagonal (95 % zeros for the Delta's, 87 % the SMG's), so their factors cost little more
+    than their diagonals.  Only a's lower triangle is read; indices unsigned (as in :func:`_householder`)."""
     for i in range(n):
+        ui = _U(i)
         f = i
         for j in range(i):
-            if a[i, j] != 0.0:
+            if a[ui, _U(j)] != 0.0:
                 f = j
                 break
-        first[i] = f
-    for j in range(n):
-        uj = _U(j)
-        fj = first[uj]
-        s = a[uj, uj]
-        for k in range(fj, j):
-            uk = _U(k)
-            s -= low[uj, uk] * low[uj, uk]
+        for j in range(n):
+            low[ui, _U(j)] = 0.0
+        c = 0
+        for j in range(f, i):
+            uj = _U(j)
+            s = a[ui, uj]
+            for t in range(nz[n, uj]):
+                kk = _U(nz[uj, _U(t)])
+                s -= low[ui, kk] * low[uj, kk]
+            if s != 0.0:  # (NaN too: it reaches the diagonal)
+                low[ui, uj] = s / low[uj, uj]
+                nz[ui, _U(c)] = j
+                c += 1
+        s = a[ui, ui]
+        for t in range(c):
+            kk = _U(nz[ui, _U(t)])
+            s -= low[ui, kk] * low[ui, kk]
         if not (s > 0.0 and s < np.inf):  # NaN, not positive, or an infinite entry
             return False
-        dj = np.sqrt(s)
-        low[uj, uj] = dj
-        for i in range(j + 1, n):
-            ui = _U(i)
-            fi = first[ui]
-            if fi > j:
-                low[ui, uj] = 0.0
-                continue
-            s = a[ui, uj]
-            for k in range(max(fi, fj), j):
-                uk = _U(k)
-                s -= low[ui, uk] * low[uj, uk]
-            low[ui, uj] = s / dj
-        for i in range(j):
-            low[_U(i), uj] = 0.0
+        low[ui, ui] = np.sqrt(s)
+        nz[n, ui] = c
     return True
 
 
 @jit
-def _reduce(low, b, n, y, out):
-    """out = L⁻¹ B L⁻ᵀ (n, n) for symmetric b, its lower triangle exact (what :func:`_householder`
-    reads; the upper one is the same product rounded in the other order, not symmetrised); y (n, n)
-    scratch.  Zero entries of L (the block sparsity of the robots' K and M) are skipped."""
-    for rep in range(2):
-        src = b if rep == 0 else y
-        dst = y if rep == 0 else out
-        # dst = L⁻¹ srcᵀ by rows (src symmetric on the first pass; y = L⁻¹B, so the second
-        # pass solves L X = (L⁻¹ B)ᵀ = B L⁻ᵀ)
-        for i in range(n):
+def _reduce(low, nz, b, n, y, inv, out):
+    """The lower triangle of ``out = L⁻¹ B L⁻ᵀ`` (n, n) (what :func:`_householder` reads; the strict
+    upper one is left as it was) for symmetric b, L and its sparsity nz from :func:`_cholesky`:
+    ``Y = L⁻¹ B`` by rows (row i of B less l_ij × row j of Y over row i's nonzeros, over l_ii), then
+    ``A Lᵀ = Y`` row by row, each row's entries left to right (``a_ic = (y_ic − Σ_j a_ij l_cj) / l_cc``,
+    j over row c's nonzeros, all < c ≤ i: the lower triangle needs no entry above it).  y (n, n),
+    inv (n,) scratch."""
+    for i in range(n):
+        ui = _U(i)
+        r = 1.0 / low[ui, ui]
+        inv[ui] = r
+        if nz[n, ui] == 0:  # most rows of the robots' factors
             for c in range(n):
-                dst[i, c] = src[c, i]
-            for j in range(i):
-                lij = low[i, j]
-                if lij != 0.0:
-                    for c in range(n):
-                        dst[i, c] -= lij * dst[j, c]
-            inv = 1.0 / low[i, i]
+                y[ui, _U(c)] = b[ui, _U(c)] * r
+            continue
+        for c in range(n):
+            y[ui, _U(c)] = b[ui, _U(c)]
+        for t in range(nz[n, ui]):
+            uj = _U(nz[ui, _U(t)])
+            lij = low[ui, uj]
             for c in range(n):
-                dst[i, c] *= inv
+                uc = _U(c)
+                y[ui, uc] -= lij * y[uj, uc]
+        for c in range(n):
+            y[ui, _U(c)] *= r
+    for i in range(n):
+        ui = _U(i)
+        for c in range(i + 1):
+            uc = _U(c)
+            s = y[ui, uc]
+            for t in range(nz[n, uc]):
+                uj = _U(nz[uc, _U(t)])
+                s -= out[ui, uj] * low[uc, uj]
+            out[ui, uc] = s * inv[uc]
 
 
 @jit
@@ -447,12 +459,12 @@ def _lowest_verified(d, e, n, k, got, found, out):
 
 
 @jit
-def _lowest(k, m, n, reciprocal, spread, nlow, low, y, a, d, e, v, w, lam):
+def _lowest(k, m, n, reciprocal, spread, nlow, low, y, a, d, e, v, w, lam, nz):
     """The lowest `nlow` ω² of ``K v = ω² M v`` (k, m (n, n)) into lam, ascending; False when the
     factored matrix (K with `reciprocal`, else M) is not positive definite, or (direct pencil,
     spread > 0) when the reduced spectrum's Gershgorin bound exceeds `spread` × the least ω²: the
     least is then determined only to rounding × that ratio (the reciprocal pencil is not).  low, y,
-    a (n, n), d, e, v, w (n,) scratch (a's rows also hold the dqds arrays).
+    a (n, n), d, e, v, w (n,), nz (n + 1, n) int64 scratch (a's rows also hold the dqds arrays).
 
     The reduced matrix A is tridiagonalised; fewer than half its eigenvalues and no coupling of the
     tridiagonal negligible: the lowest by :func:`model.kernels.sturm.sturm_lowest` (direct pencil, up
@@ -460,9 +472,9 @@ def _lowest(k, m, n, reciprocal, spread, nlow, low, y, a, d, e, v, w, lam):
     certify them by :func:`_dqds_lowest` (the reciprocal pencil's largest μ as the lowest of
     ``c 1 − T``, c the Gershgorin bound: μ near 0 needs dqds's relative accuracy in c − μ), else (or
     should dqds fail) all by :func:`_ql` (a split tridiagonal: dqds deflates only at its bottom block)."""
-    if not _cholesky(k if reciprocal else m, n, low):
+    if not _cholesky(k if reciprocal else m, n, low, nz):
         return False
-    _reduce(low, m if reciprocal else k, n, y, a)
+    _reduce(low, nz, m if reciprocal else k, n, y, v, a)
     _householder(a, n, d, e, v, w)
     c = 0.0
     for i in range(n):
@@ -535,8 +547,9 @@ def pencil_lowest_batch(k, m, reciprocal, lam_out, code_out):
     e = np.empty(nn)
     v = np.empty(nn)
     w = np.empty(nn)
+    nz = np.empty((nn + 1, nn), dtype=np.int64)
     for it in range(k.shape[0]):
-        if _lowest(k[it], m[it], nn, reciprocal, 0.0, nlow, low, y, a, d, e, v, w, lam_out[it]):
+        if _lowest(k[it], m[it], nn, reciprocal, 0.0, nlow, low, y, a, d, e, v, w, lam_out[it], nz):
             code_out[it] = 0
         else:
             code_out[it] = 2
@@ -593,6 +606,7 @@ def delta_modal_batch(dgeo, dmass, u, t, poses, lumped, lam_out, code_out, mdiag
     ev = np.empty(n)
     vv = np.empty(n)
     wv = np.empty(n)
+    nz = np.empty((n + 1, n), dtype=np.int64)
     ge = np.empty(6)
     gp = np.empty(6)
     w7 = np.empty(6)
@@ -675,8 +689,8 @@ def delta_modal_batch(dgeo, dmass, u, t, poses, lumped, lam_out, code_out, mdiag
                 # least ω² to ~1e-11 (M block-diagonal: its factor and the reduction are cheap), else
                 # the reciprocal pencil
                 if code == 0 and not _lowest(kk, mm, n, False, DIRECT_SPREAD, nlow, low, y, aa, dv, ev, vv, wv,
-                                             lam) and not _lowest(kk, mm, n, True, 0.0, nlow, low, y, aa, dv, ev,
-                                                                  vv, wv, lam):
+                                             lam, nz) and not _lowest(kk, mm, n, True, 0.0, nlow, low, y, aa, dv,
+                                                                      ev, vv, wv, lam, nz):
                     code = 2
             mdiag_out[d, ip, 0] = top_e
             mdiag_out[d, ip, 1] = top_p
@@ -781,6 +795,7 @@ def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, h
     ev = np.empty(n)
     vv = np.empty(n)
     wv = np.empty(n)
+    nz = np.empty((n + 1, n), dtype=np.int64)
     th = np.empty((2, 4))
     shear = np.empty((2, 2))
     for d in range(nd):
@@ -868,7 +883,7 @@ def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, h
                 cx = cphi * q[15] - sphi * q[16]
                 cy = sphi * q[15] + cphi * q[16]
                 _add_inertia(mm, 14, q[14], cx, cy, q[17], rot, q[18], q[19], q[20])
-                if not _lowest(kk, mm, n, False, 0.0, nlow, low, y, aa, dv, ev, vv, wv, lam):
+                if not _lowest(kk, mm, n, False, 0.0, nlow, low, y, aa, dv, ev, vv, wv, lam, nz):
                     code = 9
             if code != 0:
                 for i in range(nlow):
