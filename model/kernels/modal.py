@@ -143,15 +143,23 @@ def _householder(a, n, d, e, v, w):
     (``A ← H A H``, H = 1 − τ v vᵀ, column by column, as LAPACK's dsytd2): diagonal d (n,),
     subdiagonal e[1:] (e[i] couples i − 1 and i); v, w (n,) scratch.  The indices are unsigned
     (`_U`): numba then emits no negative-index wraparound, whose branches in every access of loops
-    that do not start at 0 cost a third of the time (the arithmetic is unchanged)."""
+    that do not start at 0 cost a third of the time.  The product A22 v takes four rows at a time
+    (four independent sums instead of one chain of dependent additions; each sum, and each entry of
+    w, adds its terms in the same order as row by row), and the next column's norm is summed while
+    the update writes it: the arithmetic is that of the plain loops, term for term."""
+    xnext = -1.0
     for k in range(n - 2):
         uk = _U(k)
         k1 = uk + _U(1)
         alpha = a[k1, uk]
-        xn = 0.0
-        for i in range(k + 2, n):
-            ui = _U(i)
-            xn += a[ui, uk] * a[ui, uk]
+        if xnext >= 0.0:  # summed by the previous step's update, in the same order
+            xn = xnext
+        else:
+            xn = 0.0
+            for i in range(k + 2, n):
+                ui = _U(i)
+                xn += a[ui, uk] * a[ui, uk]
+        xnext = -1.0
         d[uk] = a[uk, uk]
         if xn == 0.0:
             e[k1] = alpha
@@ -168,7 +176,45 @@ def _householder(a, n, d, e, v, w):
             v[ui] = a[ui, uk] * scal
         for i in range(k + 1, n):
             w[_U(i)] = 0.0
-        for i in range(k + 1, n):  # p = A22 v from the lower triangle: row i's part and its transpose
+        i = k + 1
+        while i + 3 < n:  # four rows at a time: four independent sums, w's terms in the same order
+            u0 = _U(i)
+            u1, u2, u3 = u0 + _U(1), u0 + _U(2), u0 + _U(3)
+            v0, v1, v2, v3 = v[u0], v[u1], v[u2], v[u3]
+            c0 = a[u0, u0] * v0
+            c1 = a[u1, u1] * v1
+            c2 = a[u2, u2] * v2
+            c3 = a[u3, u3] * v3
+            for j in range(k + 1, i):
+                uj = _U(j)
+                vj = v[uj]
+                x0, x1, x2, x3 = a[u0, uj], a[u1, uj], a[u2, uj], a[u3, uj]
+                c0 += x0 * vj
+                c1 += x1 * vj
+                c2 += x2 * vj
+                c3 += x3 * vj
+                w[uj] = (((w[uj] + x0 * v0) + x1 * v1) + x2 * v2) + x3 * v3
+            w[u0] += c0
+            x = a[u1, u0]
+            c1 += x * v0
+            w[u0] += x * v1
+            w[u1] += c1
+            x, y = a[u2, u0], a[u2, u1]
+            c2 += x * v0
+            w[u0] += x * v2
+            c2 += y * v1
+            w[u1] += y * v2
+            w[u2] += c2
+            x, y, z = a[u3, u0], a[u3, u1], a[u3, u2]
+            c3 += x * v0
+            w[u0] += x * v3
+            c3 += y * v1
+            w[u1] += y * v3
+            c3 += z * v2
+            w[u2] += z * v3
+            w[u3] += c3
+            i += 4
+        while i < n:
             ui = _U(i)
             vi = v[ui]
             acc = a[ui, ui] * vi
@@ -178,21 +224,29 @@ def _householder(a, n, d, e, v, w):
                 acc += aij * v[uj]
                 w[uj] += aij * vi
             w[ui] += acc
+            i += 1
         pv = 0.0
         for i in range(k + 1, n):
             ui = _U(i)
             w[ui] *= tau
             pv += w[ui] * v[ui]
         half = 0.5 * tau * pv
-        for i in range(k + 1, n):  # w = p − (τ/2)(pᵀv) v
+        for i in range(k + 1, n):
             ui = _U(i)
             w[ui] -= half * v[ui]
-        for i in range(k + 1, n):  # A22 −= v wᵀ + w vᵀ (its lower triangle)
+        xs = 0.0
+        v1, w1 = v[k1], w[k1]
+        for i in range(k + 1, n):
             ui = _U(i)
             vi, wi = v[ui], w[ui]
-            for j in range(k + 1, i + 1):
+            x = a[ui, k1] - (vi * w1 + wi * v1)
+            a[ui, k1] = x
+            if i >= k + 3:
+                xs += x * x
+            for j in range(k + 2, i + 1):
                 uj = _U(j)
                 a[ui, uj] -= vi * w[uj] + wi * v[uj]
+        xnext = xs
     if n >= 2:
         d[n - 2] = a[n - 2, n - 2]
         e[n - 1] = a[n - 1, n - 2]
