@@ -142,14 +142,21 @@ def _natural_frequencies_compiled(designs, poses, cycle, lumped: bool, n: int) -
     pk = p[:1] if nd > 1 and p.strides[0] == 0 else p  # poses shared by every design
     pk = np.ascontiguousarray(pk, dtype=float)
     b = batch.bodies
-    smass = np.ascontiguousarray(np.concatenate(
-        [np.column_stack([b.mass[:, i], b.com[:, i], b.inertia[:, i]]) for i in (1, 2, 3)], axis=1), dtype=float)
-    lengths = (batch.geometry.l2, batch.geometry.l3)
-    halves = [np.ascontiguousarray(0.5 * np.asarray(mpl, dtype=float) * np.asarray(lengths[k], dtype=float)[:, None]
-                                   * (1.0 if lumped else 0.0)) for k, mpl in enumerate(batch.mass_per_length)]
+    smass = np.empty((len(batch), 3, 7))  # per EB, WB, MP: mass, COM, principal inertias
+    smass[:, :, 0] = b.mass[:, 1:]
+    smass[:, :, 1:4] = b.com[:, 1:]
+    smass[:, :, 4:] = b.inertia[:, 1:]
+    arrays = batch.kernel_arrays
+    if lumped:
+        lengths = (batch.geometry.l2, batch.geometry.l3)
+        halves = [np.ascontiguousarray(0.5 * np.asarray(mpl, dtype=float)
+                                       * np.asarray(lengths[k], dtype=float)[:, None])
+                  for k, mpl in enumerate(batch.mass_per_length)]
+    else:  # massless members: nothing lumped
+        halves = [np.zeros(arrays[i].shape[:2]) for i in (2, 4)]
     lam = np.empty((nd, npose, n))
     code = np.empty((nd, npose), dtype=np.int64)
-    smg_modal_batch(*batch.kernel_arrays, smass, halves[0], halves[1], pk, lam, code)
+    smg_modal_batch(*arrays, smass.reshape(len(batch), 21), halves[0], halves[1], pk, lam, code)
     if np.any(code == 9):
         raise np.linalg.LinAlgError("Matrix is not positive definite")
     ok = code == 0
