@@ -216,3 +216,67 @@ def test_kernel_constants_match_the_model():
 
     assert ks.FLATTENED_TOL == FLATTENED_TOL and kd.UNHELD_TOL == UNHELD_TOL and kd.REACH_TOL == REACH_TOL
     assert ki.NEAR_DOUBLE == NEAR_DOUBLE
+
+
+def _construction_variants():
+    """The preset with its distal members unlike (one thicker: the member-by-member sum), with
+    asymmetric offsets (the members' centroid off the joint's axis) and with three members only."""
+    base = preset().to_interchange()
+    out = []
+    for kind in ("unlike", "asymmetric", "three"):
+        d = copy.deepcopy(base)
+        d["name"] = kind
+        mem = d["distal"]["members"]
+        if kind == "unlike":
+            mem[0]["section"]["diameter"] = 0.016
+        elif kind == "asymmetric":
+            mem[0]["offset"], mem[1]["offset"] = 0.06, -0.02
+            d["proximal"]["members"][0]["offset"] = 0.03
+        else:
+            del mem[3]
+        out.append(type(preset()).model_validate(d))
+    return out
+
+
+def test_smg_pi_joints_of_unlike_and_off_centre_members(monkeypatch):
+    """The Π-joint's member sum in closed form (like members: one transfer at their centroid and
+    their centred second moments) and member by member (unlike ones), against the NumPy engine's
+    member-by-member assembly: designs with a thicker member, off-centre offsets, three members."""
+    from model.kernels.smg import members_identical
+
+    designs = _construction_variants()
+    batch = DesignBatch.from_designs(designs)
+    arrays = batch.kernel_arrays
+    like = [bool(members_identical(arrays[3][i], arrays[4][i], True)) for i in range(len(designs))]
+    assert like == [False, True, True]  # the cases the test is for: both forms of the sum
+    fast, ref = both_paths(monkeypatch, lambda: evaluate_stiffness(batch, cycle=9))
+    _same(fast, ref, SMG_ANGLES)
+    assert ref.ok.all()
+
+
+def test_the_closed_form_member_sum_is_the_member_by_member_sum():
+    """`_pi_joint_limb` with `same` (closed form) against without (member by member) at random
+    angles, member offsets, inactive members and length scalings, grounded and not (1e-14 scaled):
+    the preset's members, and a random symmetric 12×12 for all members (every coupling present)."""
+    from model.kernels.smg import _pi_joint_limb
+
+    arrays = DesignBatch.from_designs(preset()).kernel_arrays
+    rng = np.random.default_rng(4)
+    work = np.empty((12, 12))
+    g = rng.standard_normal((12, 12))
+    dense = np.repeat((g @ g.T)[None], 4, axis=0)
+    cases = [(arrays[1][0], arrays[2][0], True), (arrays[3][0], arrays[4][0], False),
+             (dense[:2], arrays[2][0], True), (dense, arrays[4][0], False)]
+    for kart, mem0, grounded in cases:
+        n = 6 if grounded else 12
+        a, b = np.empty((n, n)), np.empty((n, n))
+        for trial in range(60):
+            mem = mem0.copy()
+            mem[:, :2] += rng.normal(0.0, 0.02, mem[:, :2].shape) * (trial % 2)
+            if trial % 3 == 2:
+                mem[rng.integers(len(mem)), 2] = 0.0
+            psi, link = rng.uniform(-np.pi, np.pi, 2)
+            length = np.nan if trial % 4 < 2 else rng.uniform(0.2, 1.0)
+            _pi_joint_limb(kart, mem, psi, link, grounded, length, work, a, False)
+            _pi_joint_limb(kart, mem, psi, link, grounded, length, work, b, True)
+            assert np.max(np.abs(a - b)) < 1e-14 * np.max(np.abs(a)), trial

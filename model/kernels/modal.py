@@ -37,7 +37,7 @@ import numpy as np
 from ._jit import jit
 from .delta import _beam_local, _rot_block, arm_frame, bar_screws, shaft_coupling
 from .delta import _ik as _delta_ik
-from .smg import _pi_joint_limb, posture_item
+from .smg import _pi_joint_limb, members_identical, posture_item
 from .sturm import sort_ascending, sturm_lowest
 
 __all__ = ["pencil_lowest_batch", "delta_modal_batch", "smg_modal_batch", "DMASS_FIELDS", "MASSLESS_TOL"]
@@ -852,9 +852,14 @@ def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, h
     nz = np.empty((n + 1, n), dtype=np.int64)
     th = np.empty((2, 4))
     shear = np.empty((2, 2))
+    all_p = kart_p.shape[0] == 1 and members_identical(kart_p[0], mem_p[0], False)
+    all_d = kart_d.shape[0] == 1 and members_identical(kart_d[0], mem_d[0], False)
     for d in range(nd):
         g = geo[d]
         q = smass[d]
+        dk = 0 if kart_p.shape[0] == 1 else d
+        same_p = all_p or members_identical(kart_p[dk], mem_p[d], True)
+        same_d = all_d or members_identical(kart_d[dk], mem_d[d], True)
         for ip in range(npose):
             pose = poses[0 if shared else d, ip]
             lam = lam_out[d, ip]
@@ -870,8 +875,8 @@ def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, h
                     o = 7 * j
                     t1, t2, t3 = th[j, 0], th[j, 1], th[j, 2]
                     dk = 0 if kart_p.shape[0] == 1 else d
-                    _pi_joint_limb(kart_p[dk], mem_p[d], t2 - g[9 + 2 * j], t2, True, lengths[d, 0], work, kp)
-                    _pi_joint_limb(kart_d[dk], mem_d[d], t3 - g[10 + 2 * j], t3, False, lengths[d, 1], work, kd)
+                    _pi_joint_limb(kart_p[dk], mem_p[d], t2 - g[9 + 2 * j], t2, True, lengths[d, 0], work, kp, same_p)
+                    _pi_joint_limb(kart_d[dk], mem_d[d], t3 - g[10 + 2 * j], t3, False, lengths[d, 1], work, kd, same_d)
                     c1, s1 = np.cos(t1), np.sin(t1)
                     _rotate_z(kp, 6, c1, s1)
                     _rotate_z(kd, 12, c1, s1)

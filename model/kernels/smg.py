@@ -30,8 +30,8 @@ import numpy as np
 
 from ._jit import jit
 
-__all__ = ["smg_stiffness_batch", "posture_item", "posture_ok", "GEO_FIELDS", "STATUS_OK", "STATUS_DESIGN",
-           "STATUS_UNREACHABLE", "STATUS_FLAT", "STATUS_SINGULAR"]
+__all__ = ["smg_stiffness_batch", "posture_item", "posture_ok", "members_identical", "GEO_FIELDS", "STATUS_OK",
+           "STATUS_DESIGN", "STATUS_UNREACHABLE", "STATUS_FLAT", "STATUS_SINGULAR"]
 
 #: the per-design row of `geo`: the §4 lengths, α (limb I prox, dist, limb II prox, dist), valid
 GEO_FIELDS = ("l0", "l1", "a1", "l2", "l3", "w_II", "a_II", "a_I", "h", "alpha_I_p", "alpha_I_d", "alpha_II_p",
@@ -124,7 +124,25 @@ def _transfer_congruence(k, n, r0, r1, r2):
 
 
 @jit
-def _pi_joint_limb(kart, mem, psi, link, grounded, length, work, out):
+def members_identical(kart, mem, active_only):
+    """Whether the Π-joint's members (the active ones, with `active_only`; mem (M, 3) rows
+    [ℓ s/2, b, active]) share one articulated matrix: kart (M, 12, 12) entry for entry."""
+    first = -1
+    for m in range(kart.shape[0]):
+        if active_only and mem[m, 2] == 0.0:
+            continue
+        if first < 0:
+            first = m
+            continue
+        for i in range(12):
+            for j in range(12):
+                if kart[m, i, j] != kart[first, i, j]:
+                    return False
+    return True
+
+
+@jit
+def _pi_joint_limb(kart, mem, psi, link, grounded, length, work, out, same):
     """One Π-joint in the limb frame at short-side angle ψ (rad) and link angle θ (rad).
 
     kart (M, 12, 12) articulated members in the joint frame; mem (M, 3) rows [ℓ s/2, b, active];
@@ -132,7 +150,15 @@ def _pi_joint_limb(kart, mem, psi, link, grounded, length, work, out):
     by which to scale kart given at unit length (`model.members.properties.length_scaling`:
     K(L) = D K(1) D, d = L^-1/2 for rotations and the axial displacement, L^-3/2 for the two
     transverse ones), NaN when kart is at its length.  out (n, n), n = 6 or 12; work (12, 12)
-    scratch.  Joint frame → limb frame: R = [d, n × d, n] = [[c, s, 0], [0, 0, 1], [s, −c, 0]]."""
+    scratch.  Joint frame → limb frame: R = [d, n × d, n] = [[c, s, 0], [0, 0, 1], [s, −c, 0]].
+
+    Σ_m T_mᵀ K'_m T_m (3.29), K' = D K D, T_m the transfer (3.10) to member m's hinge point r_m.
+    With `same` (every active member has the same K: :func:`members_identical`) the sum is taken
+    in closed form: T = 1 + N(r) with N linear in r (each δ row feeds its θ row r ×), so
+    ``Σ_m T_mᵀ K' T_m = M T(r̄)ᵀ K' T(r̄) + Σ_m N(δr_m)ᵀ K' N(δr_m)`` about the members' centroid r̄
+    (δr_m = r_m − r̄: the cross terms vanish), and the last sum, in the θθ blocks only, is
+    ``[δr]× K'_δδ [δr]×ᵀ`` summed, i.e. the centred second moments S = Σ δr δrᵀ contracted with
+    K'_δδ: one pass instead of M (the weight M folded into D as √M), the same matrix to rounding."""
     n = 6 if grounded else 12
     off = 6 if grounded else 0
     for i in range(n):
@@ -147,21 +173,53 @@ def _pi_joint_limb(kart, mem, psi, link, grounded, length, work, out):
     if length == length:
         fr = 1.0 / np.sqrt(length)
         ft = fr / length
+    first = -1
+    count = 0
+    if same:  # the members' centroid and centred second moments (ℓ s/2 along q, b along n)
+        sa = 0.0
+        sb = 0.0
+        for m in range(kart.shape[0]):
+            if mem[m, 2] != 0.0:
+                if first < 0:
+                    first = m
+                count += 1
+                sa += mem[m, 0]
+                sb += mem[m, 1]
+        if count == 0:
+            return
+        abar, bbar = sa / count, sb / count
+        saa = 0.0
+        sab = 0.0
+        sbb = 0.0
+        for m in range(kart.shape[0]):
+            if mem[m, 2] != 0.0:
+                da, db = mem[m, 0] - abar, mem[m, 1] - bbar
+                saa += da * da
+                sab += da * db
+                sbb += db * db
     for m in range(kart.shape[0]):
-        if mem[m, 2] == 0.0:
-            continue
+        if same:
+            if m != first:
+                continue
+            r0, r1, r2 = abar * cq, abar * sq, bbar
+            w = np.sqrt(float(count))
+            gr, gt = fr * w, ft * w
+        else:
+            if mem[m, 2] == 0.0:
+                continue
+            r0, r1, r2 = mem[m, 0] * cq, mem[m, 0] * sq, mem[m, 1]
+            gr, gt = fr, ft
         km = kart[m]
-        r0, r1, r2 = mem[m, 0] * cq, mem[m, 0] * sq, mem[m, 1]
         # (K D) T into work, D applied to the columns here and to the rows in the next pass: each θ
         # column gains r × its δ column (3.10)
         for i in range(n):
             ki = km[off + i]
             for e in range(ne):
                 b = 6 * e
-                y0, y1, y2 = fr * ki[off + b + 3], ft * ki[off + b + 4], ft * ki[off + b + 5]
-                work[i, b] = fr * ki[off + b] + r1 * y2 - r2 * y1
-                work[i, b + 1] = fr * ki[off + b + 1] + r2 * y0 - r0 * y2
-                work[i, b + 2] = fr * ki[off + b + 2] + r0 * y1 - r1 * y0
+                y0, y1, y2 = gr * ki[off + b + 3], gt * ki[off + b + 4], gt * ki[off + b + 5]
+                work[i, b] = gr * ki[off + b] + r1 * y2 - r2 * y1
+                work[i, b + 1] = gr * ki[off + b + 1] + r2 * y0 - r0 * y2
+                work[i, b + 2] = gr * ki[off + b + 2] + r0 * y1 - r1 * y0
                 work[i, b + 3] = y0
                 work[i, b + 4] = y1
                 work[i, b + 5] = y2
@@ -169,13 +227,42 @@ def _pi_joint_limb(kart, mem, psi, link, grounded, length, work, out):
         for e in range(ne):
             b = 6 * e
             for j in range(n):
-                z0, z1, z2 = fr * work[b + 3, j], ft * work[b + 4, j], ft * work[b + 5, j]
-                out[b, j] += fr * work[b, j] + r1 * z2 - r2 * z1
-                out[b + 1, j] += fr * work[b + 1, j] + r2 * z0 - r0 * z2
-                out[b + 2, j] += fr * work[b + 2, j] + r0 * z1 - r1 * z0
+                z0, z1, z2 = gr * work[b + 3, j], gt * work[b + 4, j], gt * work[b + 5, j]
+                out[b, j] += gr * work[b, j] + r1 * z2 - r2 * z1
+                out[b + 1, j] += gr * work[b + 1, j] + r2 * z0 - r0 * z2
+                out[b + 2, j] += gr * work[b + 2, j] + r0 * z1 - r1 * z0
                 out[b + 3, j] += z0
                 out[b + 4, j] += z1
                 out[b + 5, j] += z2
+    if same and count > 1:  # θθ blocks += Σ [δr]× K'_δδ [δr]×ᵀ = Σ_{a,a'} S_aa' ε_cad ε_c'a'd' K'_dd'
+        s00, s01, s11 = cq * cq * saa, cq * sq * saa, sq * sq * saa
+        s02, s12, s22 = cq * sab, sq * sab, sbb
+        ft2, frt = ft * ft, fr * ft
+        for e in range(ne):
+            i0 = off + 6 * e + 3
+            for e2 in range(ne):
+                j0 = off + 6 * e2 + 3
+                a00 = fr * fr * kart[first, i0, j0]
+                a01 = frt * kart[first, i0, j0 + 1]
+                a02 = frt * kart[first, i0, j0 + 2]
+                a10 = frt * kart[first, i0 + 1, j0]
+                a11 = ft2 * kart[first, i0 + 1, j0 + 1]
+                a12 = ft2 * kart[first, i0 + 1, j0 + 2]
+                a20 = frt * kart[first, i0 + 2, j0]
+                a21 = ft2 * kart[first, i0 + 2, j0 + 1]
+                a22 = ft2 * kart[first, i0 + 2, j0 + 2]
+                # Σ_{a,a',d,d'} ε_cad ε_c'a'd' S_aa' A_dd' written out (S symmetric, A general;
+                # expanded symbolically and checked against [r]× A [r]×ᵀ for S = r rᵀ)
+                u, v = 6 * e, 6 * e2
+                out[u, v] += a11 * s22 - a12 * s12 - a21 * s12 + a22 * s11
+                out[u, v + 1] += -a10 * s22 + a12 * s02 + a20 * s12 - a22 * s01
+                out[u, v + 2] += a10 * s12 - a11 * s02 - a20 * s11 + a21 * s01
+                out[u + 1, v] += -a01 * s22 + a02 * s12 + a21 * s02 - a22 * s01
+                out[u + 1, v + 1] += a00 * s22 - a02 * s02 - a20 * s02 + a22 * s00
+                out[u + 1, v + 2] += -a00 * s12 + a01 * s02 + a20 * s01 - a21 * s00
+                out[u + 2, v] += a01 * s12 - a02 * s11 - a11 * s02 + a12 * s01
+                out[u + 2, v + 1] += -a00 * s12 + a02 * s01 + a10 * s02 - a12 * s00
+                out[u + 2, v + 2] += a00 * s11 - a01 * s01 - a10 * s01 + a11 * s00
     c, s = np.cos(link), np.sin(link)
     for b in range(n // 3):  # rows: D K
         i = 3 * b
@@ -275,8 +362,10 @@ def posture_ok(g, pose, ca, sa):
     l2 + l3 cos D), whose second vector has the length of the first), and the flattened test
     |cos(θ − α − 90°)| = |sin θ cos α − cos θ sin α| < FLATTENED_TOL; ca, sa (4,) the cosines and
     sines of α (limb I proximal, distal, limb II proximal, distal).  One square root and one
-    division per limb instead of six inverse and direct trigonometric functions; equal to
-    :func:`posture_item`'s test but for rounding (~1e-16) at the tolerance's edge."""
+    division per limb instead of six inverse and direct trigonometric functions; the same verdict
+    as :func:`posture_item`'s but at the tolerance's edge, where the two forms of the flattened
+    quantity differ by their rounding: ~1e-16 in general, up to ~1e-11 with the elbow nearly folded
+    (cos D ≈ −1, l2 ≈ l3), where the inverse kinematics itself is that ill-conditioned."""
     if g[13] == 0.0:
         return False
     l0, l1, a1, l2, l3, w_ii, a_ii, a_i, h = g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7], g[8]
@@ -328,8 +417,13 @@ def smg_stiffness_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, poses, k_out
     kl = np.empty((6, 6))
     kt = np.zeros((6, 6))
     v6 = np.empty(6)
+    all_p = kart_p.shape[0] == 1 and members_identical(kart_p[0], mem_p[0], False)
+    all_d = kart_d.shape[0] == 1 and members_identical(kart_d[0], mem_d[0], False)
     for d in range(nd):
         g = geo[d]
+        dk = 0 if kart_p.shape[0] == 1 else d
+        same_p = all_p or members_identical(kart_p[dk], mem_p[d], True)
+        same_d = all_d or members_identical(kart_d[dk], mem_d[d], True)
         for ip in range(npose):
             pose = poses[0 if shared else d, ip]
             th = theta_out[d, ip]
@@ -344,8 +438,8 @@ def smg_stiffness_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, poses, k_out
                 for j in range(2):
                     t1, t2, t3 = th[j, 0], th[j, 1], th[j, 2]
                     dk = 0 if kart_p.shape[0] == 1 else d
-                    _pi_joint_limb(kart_p[dk], mem_p[d], t2 - g[9 + 2 * j], t2, True, lengths[d, 0], work, kp)
-                    _pi_joint_limb(kart_d[dk], mem_d[d], t3 - g[10 + 2 * j], t3, False, lengths[d, 1], work, kd)
+                    _pi_joint_limb(kart_p[dk], mem_p[d], t2 - g[9 + 2 * j], t2, True, lengths[d, 0], work, kp, same_p)
+                    _pi_joint_limb(kart_d[dk], mem_d[d], t3 - g[10 + 2 * j], t3, False, lengths[d, 1], work, kd, same_d)
                     c1, s1 = np.cos(t1), np.sin(t1)
                     px = pose[0] - (0.0 if j == 0 else l0)
                     py, pz = pose[1], pose[2]
