@@ -252,12 +252,15 @@ def test_smg_pi_joints_of_unlike_and_off_centre_members(monkeypatch):
     fast, ref = both_paths(monkeypatch, lambda: evaluate_stiffness(batch, cycle=9))
     _same(fast, ref, SMG_ANGLES)
     assert ref.ok.all()
+    empty = DesignBatch.from_thesis_vectors(np.zeros((0, 5)), preset())  # no design: nothing read
+    assert evaluate_stiffness(empty).K.shape == (0, 1, 6, 6)
 
 
 def test_the_closed_form_member_sum_is_the_member_by_member_sum():
     """`_pi_joint_limb` with `same` (closed form) against without (member by member) at random
     angles, member offsets, inactive members and length scalings, grounded and not (1e-14 scaled):
-    the preset's members, and a random symmetric 12×12 for all members (every coupling present)."""
+    the preset's members, a random symmetric 12×12 for all members (every coupling present) and a
+    random unsymmetric one (nothing in the closed form assumes symmetry)."""
     from model.kernels.smg import _pi_joint_limb
 
     arrays = DesignBatch.from_designs(preset()).kernel_arrays
@@ -265,8 +268,9 @@ def test_the_closed_form_member_sum_is_the_member_by_member_sum():
     work = np.empty((12, 12))
     g = rng.standard_normal((12, 12))
     dense = np.repeat((g @ g.T)[None], 4, axis=0)
+    general = np.repeat(rng.standard_normal((12, 12))[None], 4, axis=0)  # not symmetric either
     cases = [(arrays[1][0], arrays[2][0], True), (arrays[3][0], arrays[4][0], False),
-             (dense[:2], arrays[2][0], True), (dense, arrays[4][0], False)]
+             (dense[:2], arrays[2][0], True), (dense, arrays[4][0], False), (general, arrays[4][0], False)]
     for kart, mem0, grounded in cases:
         n = 6 if grounded else 12
         a, b = np.empty((n, n)), np.empty((n, n))

@@ -852,8 +852,8 @@ def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, h
     nz = np.empty((n + 1, n), dtype=np.int64)
     th = np.empty((2, 4))
     shear = np.empty((2, 2))
-    all_p = kart_p.shape[0] == 1 and members_identical(kart_p[0], mem_p[0], False)
-    all_d = kart_d.shape[0] == 1 and members_identical(kart_d[0], mem_d[0], False)
+    all_p = kart_p.shape[0] == 1 and nd > 0 and members_identical(kart_p[0], mem_p[0], False)
+    all_d = kart_d.shape[0] == 1 and nd > 0 and members_identical(kart_d[0], mem_d[0], False)
     for d in range(nd):
         g = geo[d]
         q = smass[d]

@@ -126,7 +126,8 @@ def _transfer_congruence(k, n, r0, r1, r2):
 @jit
 def members_identical(kart, mem, active_only):
     """Whether the Π-joint's members (the active ones, with `active_only`; mem (M, 3) rows
-    [ℓ s/2, b, active]) share one articulated matrix: kart (M, 12, 12) entry for entry."""
+    [ℓ s/2, b, active]) share one articulated matrix: kart (M, 12, 12) entry for entry (a NaN is
+    never equal; no member or one: True, the closed form then being the sum itself)."""
     first = -1
     for m in range(kart.shape[0]):
         if active_only and mem[m, 2] == 0.0:
@@ -417,8 +418,8 @@ def smg_stiffness_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, poses, k_out
     kl = np.empty((6, 6))
     kt = np.zeros((6, 6))
     v6 = np.empty(6)
-    all_p = kart_p.shape[0] == 1 and members_identical(kart_p[0], mem_p[0], False)
-    all_d = kart_d.shape[0] == 1 and members_identical(kart_d[0], mem_d[0], False)
+    all_p = kart_p.shape[0] == 1 and nd > 0 and members_identical(kart_p[0], mem_p[0], False)
+    all_d = kart_d.shape[0] == 1 and nd > 0 and members_identical(kart_d[0], mem_d[0], False)
     for d in range(nd):
         g = geo[d]
         dk = 0 if kart_p.shape[0] == 1 else d
