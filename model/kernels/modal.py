@@ -176,8 +176,10 @@ def _householder(a, n, d, e, v, w):
             v[ui] = a[ui, uk] * scal
         for i in range(k + 1, n):
             w[_U(i)] = 0.0
+        # p = A22 v from the lower triangle: row i's part and its transpose, four rows at a time
+        # (four independent sums; w's terms in the same order as row by row)
         i = k + 1
-        while i + 3 < n:  # four rows at a time: four independent sums, w's terms in the same order
+        while i + 3 < n:
             u0 = _U(i)
             u1, u2, u3 = u0 + _U(1), u0 + _U(2), u0 + _U(3)
             v0, v1, v2, v3 = v[u0], v[u1], v[u2], v[u3]
@@ -231,12 +233,12 @@ def _householder(a, n, d, e, v, w):
             w[ui] *= tau
             pv += w[ui] * v[ui]
         half = 0.5 * tau * pv
-        for i in range(k + 1, n):
+        for i in range(k + 1, n):  # w = p − (τ/2)(pᵀv) v
             ui = _U(i)
             w[ui] -= half * v[ui]
-        xs = 0.0
+        xs = 0.0  # the next column's norm below its subdiagonal, summed as the update writes it
         v1, w1 = v[k1], w[k1]
-        for i in range(k + 1, n):
+        for i in range(k + 1, n):  # A22 −= v wᵀ + w vᵀ (its lower triangle)
             ui = _U(i)
             vi, wi = v[ui], w[ui]
             x = a[ui, k1] - (vi * w1 + wi * v1)
@@ -874,7 +876,6 @@ def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, h
                 for j in range(2):
                     o = 7 * j
                     t1, t2, t3 = th[j, 0], th[j, 1], th[j, 2]
-                    dk = 0 if kart_p.shape[0] == 1 else d
                     _pi_joint_limb(kart_p[dk], mem_p[d], t2 - g[9 + 2 * j], t2, True, lengths[d, 0], work, kp, same_p)
                     _pi_joint_limb(kart_d[dk], mem_d[d], t3 - g[10 + 2 * j], t3, False, lengths[d, 1], work, kd, same_d)
                     c1, s1 = np.cos(t1), np.sin(t1)

@@ -438,7 +438,6 @@ def smg_stiffness_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, poses, k_out
                 l0, l1, a1, l2, l3 = g[0], g[1], g[2], g[3], g[4]
                 for j in range(2):
                     t1, t2, t3 = th[j, 0], th[j, 1], th[j, 2]
-                    dk = 0 if kart_p.shape[0] == 1 else d
                     _pi_joint_limb(kart_p[dk], mem_p[d], t2 - g[9 + 2 * j], t2, True, lengths[d, 0], work, kp, same_p)
                     _pi_joint_limb(kart_d[dk], mem_d[d], t3 - g[10 + 2 * j], t3, False, lengths[d, 1], work, kd, same_d)
                     c1, s1 = np.cos(t1), np.sin(t1)
