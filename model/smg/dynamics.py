@@ -153,7 +153,7 @@ def _natural_frequencies_compiled(designs, poses, cycle, lumped: bool, n: int) -
                                        * np.asarray(lengths[k], dtype=float)[:, None])
                   for k, mpl in enumerate(batch.mass_per_length)]
     else:  # massless members: nothing lumped
-        halves = [np.zeros(arrays[i].shape[:2]) for i in (2, 4)]
+        halves = [np.zeros(mem.shape[:2]) for mem in (arrays[2], arrays[4])]  # mem_p, mem_d: (nd, M)
     lam = np.empty((nd, npose, n))
     code = np.empty((nd, npose), dtype=np.int64)
     smg_modal_batch(*arrays, smass.reshape(len(batch), 21), halves[0], halves[1], pk, lam, code)
