@@ -4,7 +4,10 @@
 
 One core.  The thesis's run (population 100, SBX 0.8, mutation 0.05) against pymoo's
 NSGA-II on ZDT1 with the same population, operators and generations, in this process
-(goal: ratio ≤ 1.5); a cycle-mode run (κ_t, κ_r worst case over 32 cycle samples,
+(goal: ratio ≤ 1.5), and against pymoo alone on the thesis's own problem: the same run replayed
+with each generation's objectives and constraints as recorded (no evaluation, the same
+designs, the same survivors), which is what pymoo costs on this problem whatever the evaluator;
+a cycle-mode run (κ_t, κ_r worst case over 32 cycle samples,
 population 100, 200 generations; goal ≤ 5 s); one population's evaluation for the SMG's thesis
 space and the design spaces by variables (the Delta, the Orthoglide-type robot) against ZDT1's
 generation; and the Delta study's whole run (goal ≤ 60 s).
@@ -46,6 +49,46 @@ class SameShape(Problem):
         out["G"] = np.column_stack([0.2 - x[:, 1], x[:, 2] - 0.9, 0.1 - x[:, 0] * x[:, 3]])
 
 
+class Replayed(Problem):
+    """The thesis run's problem with each population's F and G as recorded from a first run (the
+    run is deterministic: the same seed asks for the same designs, which is checked)."""
+
+    def __init__(self, like: Problem, record: list):
+        super().__init__(n_var=like.n_var, n_obj=like.n_obj, n_ieq_constr=like.n_ieq_constr, xl=like.xl, xu=like.xu,
+                         vtype=float)
+        self.record = record
+        self.i = 0
+
+    def _evaluate(self, x, out, *args, **kwargs):
+        X, F, G = self.record[self.i]
+        self.i += 1
+        if not np.array_equal(X, x):
+            raise RuntimeError("the replayed run asked for other designs than the recorded one")
+        out["F"], out["G"] = F, G
+
+
+def replay_thesis(g: int) -> float:
+    """Seconds pymoo alone takes for the thesis run of g generations (see `Replayed`)."""
+    spec = resolve_spec({"preset": "thesis", "algorithm": {"generations": g}})
+    run = OptimizationRun(spec)
+    record, evaluate = [], run.problem._evaluate
+
+    def recording(x, out, *args, **kwargs):
+        evaluate(x, out)
+        record.append((x.copy(), out["F"].copy(), out["G"].copy()))
+
+    run.problem._evaluate = recording
+    run.run()
+    again = OptimizationRun(spec)
+    problem, algorithm = Replayed(again.problem, record), again.algorithm
+    t0 = time.perf_counter()
+    while algorithm.has_next():
+        pop = algorithm.ask()
+        algorithm.evaluator.eval(problem, pop)
+        algorithm.tell(infills=pop)
+    return time.perf_counter() - t0
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--generations", type=int, default=1000, help="thesis-run generations (default 1000)")
@@ -66,11 +109,15 @@ def main() -> int:
                  eliminate_duplicates=True)
     minimize(SameShape(), algo, ("n_gen", g), seed=1, verbose=False)
     shape = time.perf_counter() - t0
+    replayed = replay_thesis(g)
     print(f"pymoo NSGA-II on ZDT1, population 100, {g} generations : {zdt:7.2f} s")
     print(f"pymoo NSGA-II on a closed-form problem of the thesis's shape (5 variables, 2 objectives, "
           f"3 constraints): {shape:7.2f} s   ({shape / zdt:.2f} × ZDT1: pymoo's own cost of constraints)")
+    print(f"pymoo alone on the thesis run (its recorded values replayed, no evaluation): {replayed:7.2f} s   "
+          f"({replayed / zdt:.2f} × ZDT1)")
     print(f"thesis run (population 100, {g} generations)          : {ours:7.2f} s   ratio {ours / zdt:.2f} "
-          f"(goal ≤ 1.5); {ours / shape:.2f} × the same-shape problem; front {len(res.rows())} designs")
+          f"(goal ≤ 1.5); {ours / shape:.2f} × the same-shape problem; ours {1e3 * (ours - replayed) / g:.2f} ms "
+          f"per generation beyond pymoo's; front {len(res.rows())} designs")
     t0 = time.perf_counter()
     spec = resolve_spec({"preset": "thesis-cycle", "algorithm": {"generations": args.cycle_generations}})
     OptimizationRun(spec).run()

@@ -17,11 +17,12 @@ the second half is the first played backwards (y(0.5 − t) = y(t), etc.).  Samp
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["PERIOD", "TAU", "CycleProfile", "cycle_times", "cycle_profile", "cycle_poses"]
+__all__ = ["PERIOD", "TAU", "CycleProfile", "cycle_times", "cycle_profile", "sampled_profile", "cycle_poses"]
 
 PERIOD = 0.5
 HALF = 0.25
@@ -104,16 +105,27 @@ def cycle_profile(t) -> CycleProfile:
     return CycleProfile(t, y, sign * dy, d2y, w, sign * dw, d2w, psi, sign * dpsi, d2psi)
 
 
+@lru_cache(maxsize=32)
+def sampled_profile(n: int) -> CycleProfile:
+    """:func:`cycle_profile` at the n samples of :func:`cycle_times`, computed once per n (an
+    optimiser asks for the same samples every generation); its arrays are read-only."""
+    prof = cycle_profile(cycle_times(n))
+    for f in fields(prof):
+        getattr(prof, f.name).flags.writeable = False
+    return prof
+
+
 def cycle_poses(reference_pose, rotation_ratio, n: int) -> np.ndarray:
     """Poses (x, y, z, φ) of P along the cycle: (..., n, 4).
 
     reference_pose: (..., 4); rotation_ratio ρ: (...,).
     """
-    ref = np.asarray(reference_pose, dtype=float)[..., None, :]
-    rho = np.asarray(rotation_ratio, dtype=float)[..., None]
-    prof = cycle_profile(cycle_times(n))
-    x = np.broadcast_to(ref[..., 0], np.broadcast_shapes(ref.shape[:-1], prof.t.shape))
-    y = ref[..., 1] + prof.y
-    z = ref[..., 2] - LIFT_Z * prof.w
-    phi = ref[..., 3] + prof.psi / rho
-    return np.stack(np.broadcast_arrays(x, y, z, phi), axis=-1)
+    ref = np.asarray(reference_pose, dtype=float)
+    rho = np.asarray(rotation_ratio, dtype=float)
+    prof = sampled_profile(n)
+    out = np.empty(np.broadcast_shapes(ref.shape[:-1], rho.shape) + (prof.t.size, 4))
+    out[...] = ref[..., None, :]
+    out[..., 1] += prof.y
+    out[..., 2] -= LIFT_Z * prof.w
+    out[..., 3] += prof.psi / rho[..., None]
+    return out

@@ -104,6 +104,16 @@ def check_runnable(spec: RunSpec) -> None:
         RobotContext.build(spec, space)
 
 
+def _front_indices(F: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """Indices of the feasible (every G ≤ 0) non-dominated rows of F, ordered by the objectives
+    (the first, then the next…)."""
+    feasible = np.flatnonzero(np.all(G <= 0, axis=1))
+    if not len(feasible):
+        return feasible
+    nd = feasible[NonDominatedSorting().do(F[feasible], only_non_dominated_front=True)]
+    return nd[np.lexsort(F[nd].T[::-1])]
+
+
 class _Rounding(Repair):
     """Round the integer and choice variables (the documented mixed encoding)."""
 
@@ -220,22 +230,17 @@ class OptimizationRun:
                 on_checkpoint(self.state())
         return self.result()
 
-    def _front(self, arrays=None):
-        """The feasible non-dominated designs of the population (X, F), by the first objective;
-        arrays: the population's (X, F, G) when the caller has them."""
-        X, F, G = arrays if arrays is not None else self.algorithm.pop.get("X", "F", "G")
-        feasible = np.all(G <= 0, axis=1)
-        if not feasible.any():
-            return X[:0], F[:0]
-        X, F = X[feasible], F[feasible]
-        nd = NonDominatedSorting().do(F, only_non_dominated_front=True)
-        order = np.lexsort(F[nd].T[::-1])
-        idx = np.asarray(nd)[order]
+    def _front(self):
+        """The feasible non-dominated designs of the population (X, F), by the first objective."""
+        X, F, G = self.algorithm.pop.get("X", "F", "G")
+        idx = _front_indices(F, G)
         return X[idx], F[idx]
 
     def _record(self) -> dict:
-        arrays = self.algorithm.pop.get("X", "F", "G")
-        X, F = self._front(arrays)
+        pop = self.algorithm.pop  # the individuals' own F and G (pymoo's `Population.get` costs 3× more)
+        F = np.array([ind.F for ind in pop], dtype=float).reshape(len(pop), self.problem.n_obj)
+        G = np.array([ind.G for ind in pop], dtype=float).reshape(len(pop), self.problem.n_ieq_constr)
+        F = F[_front_indices(F, G)]
         hv = float(self._hv(F)) if len(F) else 0.0
         best = {}
         for j, o in enumerate(self.spec.objectives):
@@ -246,7 +251,7 @@ class OptimizationRun:
                 best[objective_column(self.spec, o)] = None
         return {"generation": self.algorithm.n_gen - 1 if self.algorithm.n_gen else 0,
                 "evaluations": int(self.algorithm.evaluator.n_eval), "hypervolume": hv,
-                "non_dominated": int(len(F)), "feasible": int(np.sum(np.all(arrays[2] <= 0, axis=1))),
+                "non_dominated": int(len(F)), "feasible": int(np.sum(np.all(G <= 0, axis=1))),
                 "best": best, "elapsed_s": self.elapsed}
 
     # -- checkpoints ---------------------------------------------------------------------

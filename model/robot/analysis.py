@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..cycle import cycle_profile, cycle_times
+from ..cycle import sampled_profile
 from ..inertia import squared_frequencies
 from ..stiffness_indices import CartesianStiffnessResult, stiffness_indices
 from ..structure import UNHELD_REASON, describe_mechanism, frequencies_from_eigenvalues, unheld
@@ -36,7 +36,7 @@ def robot_cycle_poses(robot: CompiledRobot, n: int) -> np.ndarray:
     """The cycle relative to each design's reference pose: (nd, n, k); x = x_ref,
     y = y_ref + y(t), z = z_ref − 0.025 w(t), and for 3T1R φ = φ_ref + ψ(t)/ρ (ρ the platform's
     `cycle_rotation_ratio`)."""
-    prof = cycle_profile(cycle_times(n))
+    prof = sampled_profile(n)
     ref = robot.reference_pose[:, None, :]
     out = np.broadcast_to(ref, (ref.shape[0], n, ref.shape[-1])).copy()
     out[..., 1] += prof.y
@@ -49,7 +49,7 @@ def robot_cycle_poses(robot: CompiledRobot, n: int) -> np.ndarray:
 def robot_cycle_trajectory(robot: CompiledRobot, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The cycle's poses of :func:`robot_cycle_poses` and their exact first and second time
     derivatives: three (nd, n, k) arrays (m, rad; /s; /s²)."""
-    prof = cycle_profile(cycle_times(n))
+    prof = sampled_profile(n)
     x = robot_cycle_poses(robot, n)
     xd, xdd = np.zeros_like(x), np.zeros_like(x)
     xd[..., 1], xdd[..., 1] = prof.dy, prof.d2y

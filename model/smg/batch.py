@@ -31,6 +31,12 @@ LIMBS = ("I", "II")
 JOINTS = ("proximal", "distal")
 
 
+def _repeated(a, n: int) -> np.ndarray:
+    """a[0] repeated n times along the leading axis, as a read-only view."""
+    a = np.asarray(a)
+    return np.broadcast_to(a[0], (n,) + a.shape[1:])
+
+
 @dataclass(frozen=True)
 class JointConstruction:
     """One Π-joint kind's construction for every design, members padded to M slots.
@@ -54,6 +60,10 @@ class JointConstruction:
 
     def take(self, idx) -> JointConstruction:
         return JointConstruction(*(np.asarray(getattr(self, f))[idx] for f in self.__dataclass_fields__))
+
+    def repeat(self, n: int) -> JointConstruction:
+        """The first design's construction for n designs: read-only broadcast views, no copies."""
+        return JointConstruction(*(_repeated(getattr(self, f), n) for f in self.__dataclass_fields__))
 
     def members(self, length, unit=None) -> PiJointMembers:
         """The members' 12×12s in the joint frame for member length L (nd,); unit: the same
@@ -122,6 +132,10 @@ class BodyArrays:
     def take(self, idx) -> BodyArrays:
         return BodyArrays(self.mass[idx], self.com[idx], self.inertia[idx])
 
+    def repeat(self, n: int) -> BodyArrays:
+        """The first design's bodies for n designs: read-only broadcast views, no copies."""
+        return BodyArrays(_repeated(self.mass, n), _repeated(self.com, n), _repeated(self.inertia, n))
+
     @classmethod
     def from_designs(cls, designs) -> BodyArrays:
         rows = [[getattr(d.bodies, b) for b in BODIES] for d in designs]
@@ -183,6 +197,21 @@ class DesignBatch:
         lengths = (self.geometry.l2, self.geometry.l3)
         return tuple(length_scaling(np.asarray(length))[:, None] * u for u, length in zip(self.unit_art, lengths))
 
+    @cached_property
+    def _repeats(self) -> dict:
+        return {}
+
+    def repeated(self, n: int) -> tuple[tuple[JointConstruction, JointConstruction], BodyArrays]:
+        """The first design's (proximal, distal) constructions and bodies for n designs, as
+        read-only views (kept for the last few n: an optimiser asks for the same n every
+        generation)."""
+        parts = self._repeats.get(n)
+        if parts is None:
+            if len(self._repeats) >= 8:
+                self._repeats.clear()
+            parts = self._repeats[n] = (tuple(c.repeat(n) for c in self.constructions), self.bodies.repeat(n))
+        return parts
+
     @property
     def mass_per_length(self) -> tuple[np.ndarray, np.ndarray]:
         """(proximal, distal) member mass per length (nd, M) kg/m, 0 for padding."""
@@ -228,15 +257,17 @@ class DesignBatch:
         bg = base.geometry
         z_p = base.reference_pose.z
         l2, l3 = thesis_link_lengths(l0, t2, t3, w_ii, a_ii, bg.l1, bg.a1, bg.h, z_p)
+        with np.errstate(invalid="ignore"):
+            ok = (np.isfinite(l2) & (l2 > 0) & np.isfinite(l3) & (l3 > 0) & np.isfinite(x).all(axis=1)
+                  & (l0 > 0) & (w_ii >= 0) & (a_ii >= 0))
         reason = np.full(n, "", dtype=object)
-        for name, val in (("l2", l2), ("l3", l3)):
-            bad = ~(np.isfinite(val) & (val > 0)) & (reason == "")
-            reason[bad] = [
-                f"geometry.{name}: the design vector gives {name} = {v:.6g} m, must be > 0" for v in val[bad]
-            ]
-        bad = ~(np.all(np.isfinite(x), axis=1) & (l0 > 0) & (w_ii >= 0) & (a_ii >= 0)) & (reason == "")
-        reason[bad] = "design vector: l0 must be > 0, w_II and a_II >= 0"
-        ok = reason == ""
+        if not ok.all():  # the reasons, first failing check first
+            for name, val in (("l2", l2), ("l3", l3)):
+                bad = ~(np.isfinite(val) & (val > 0)) & (reason == "")
+                reason[bad] = [
+                    f"geometry.{name}: the design vector gives {name} = {v:.6g} m, must be > 0" for v in val[bad]
+                ]
+            reason[~ok & (reason == "")] = "design vector: l0 must be > 0, w_II and a_II >= 0"
         full = lambda v: np.full(n, float(v))  # noqa: E731
         g = GeometryArrays(
             l0=np.where(ok, l0, bg.l0), l1=full(bg.l1), a1=full(bg.a1),
@@ -244,13 +275,14 @@ class DesignBatch:
             w_II=np.where(ok, w_ii, bg.w_II), a_II=np.where(ok, a_ii, bg.a_II),
             a_I=np.where(ok, w_ii + a_ii, bg.a_I), h=full(bg.h),
         )
-        ref = np.column_stack([g.l0 / 2, np.zeros(n), np.full(n, z_p), np.zeros(n)])
-        cons = tuple(c.take(np.zeros(n, dtype=int)) for c in one.constructions)
+        ref = np.zeros((n, 4))
+        ref[:, 0] = g.l0 / 2
+        ref[:, 2] = z_p
+        cons, bodies = one.repeated(n)
         names = names or [f"{base.name}#{i}" for i in range(n)]
         # one construction for all: the engine once at unit length, then the length scaling
         unit = unit if unit is not None else one.unit_construction()
-        return cls._build(list(names), g, full(bg.rotation_ratio), ref, cons, reason,
-                          one.bodies.take(np.zeros(n, dtype=int)), unit)
+        return cls._build(list(names), g, full(bg.rotation_ratio), ref, cons, reason, bodies, unit)
 
     @classmethod
     def _build(cls, names, g, rotation_ratio, ref, constructions, reason, bodies, unit=None) -> DesignBatch:
@@ -267,17 +299,19 @@ class DesignBatch:
             members = k_art = None
         theta_ref, reach = inverse_kinematics(g, ref)
         reason = np.array(reason, dtype=object)
-        for j, limb in enumerate(LIMBS):
-            reason[~reach[:, j] & (reason == "")] = f"reference pose unreachable by limb {limb}"
+        if not reach.all():
+            for j, limb in enumerate(LIMBS):
+                reason[~reach[:, j] & (reason == "")] = f"reference pose unreachable by limb {limb}"
         given = np.stack([c.alpha_given for c in constructions], axis=-1)  # (nd, 2 joints)
         default = theta_ref[..., 1:3] - np.pi / 2  # rectangle at the reference pose, per limb
         alpha = np.where(np.isnan(given)[:, None, :], default, given[:, None, :])
         with np.errstate(invalid="ignore"):
             flat = np.abs(np.sin(theta_ref[..., 1:3] - alpha)) < FLATTENED_TOL
-        for j, limb in enumerate(LIMBS):
-            for k, joint in enumerate(JOINTS):
-                msg = f"{joint} Π-joint of limb {limb} flattened at the reference pose"
-                reason[flat[:, j, k] & (reason == "")] = msg
+        if flat.any():
+            for j, limb in enumerate(LIMBS):
+                for k, joint in enumerate(JOINTS):
+                    msg = f"{joint} Π-joint of limb {limb} flattened at the reference pose"
+                    reason[flat[:, j, k] & (reason == "")] = msg
         return cls(names, g, np.asarray(rotation_ratio, dtype=float), np.asarray(ref, dtype=float), constructions,
                    members, k_art, alpha, theta_ref, reason == "", reason, bodies,
                    None if unit is None else tuple(np.asarray(u[1]) for u in unit),
@@ -293,19 +327,22 @@ class DesignBatch:
         kart (`length_scaling`), NaN when kart is per design."""
         g = self.geometry
         nd = len(self)
-        cols = [np.broadcast_to(np.asarray(getattr(g, f), dtype=float), (nd,))
-                for f in ("l0", "l1", "a1", "l2", "l3", "w_II", "a_II", "a_I", "h")]
-        geo = np.column_stack(cols + [self.alpha.reshape(nd, 4), self.valid.astype(float)])
-        out = [np.ascontiguousarray(geo)]
+        geo = np.empty((nd, 14))
+        for i, f in enumerate(("l0", "l1", "a1", "l2", "l3", "w_II", "a_II", "a_I", "h")):
+            geo[:, i] = getattr(g, f)
+        geo[:, 9:13] = self.alpha.reshape(nd, 4)
+        geo[:, 13] = self.valid
+        out = [geo]
         shared = self.unit_art is not None
         for kind, c in enumerate(self.constructions):  # the members' placement is the construction's
-            mem = np.stack(np.broadcast_arrays(
-                np.asarray(c.line, dtype=float) * 0.5 * np.asarray(c.spacing, dtype=float)[:, None],
-                np.asarray(c.offset, dtype=float), np.asarray(c.active, dtype=float)), axis=-1)
+            line = np.asarray(c.line, dtype=float)
+            mem = np.empty(line.shape + (3,))
+            mem[..., 0] = line * 0.5 * np.asarray(c.spacing, dtype=float)[:, None]
+            mem[..., 1] = c.offset
+            mem[..., 2] = c.active
             kart = self.unit_art[kind] if shared else self.k_art[kind]
             out += [np.ascontiguousarray(kart, dtype=float), np.ascontiguousarray(mem)]
-        lengths = np.column_stack([geo[:, 3], geo[:, 4]]) if shared else np.full((nd, 2), np.nan)
-        out.append(np.ascontiguousarray(lengths))
+        out.append(geo[:, 3:5].copy() if shared else np.full((nd, 2), np.nan))
         return tuple(out)
 
     def unit_construction(self):

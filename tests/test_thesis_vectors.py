@@ -1,0 +1,126 @@
+"""The thesis's design vectors as a batch (`DesignBatch.from_thesis_vectors`, (5.6)–(5.10)) against
+the same designs built one at a time through the validated interchange model
+(`design_from_thesis_vector`, then `DesignBatch.from_designs`), and the optimiser's per-generation
+record against the population it describes, recomputed here by brute force."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from model import DesignBatch, design_from_thesis_vector, preset
+from model.cycle import cycle_poses, cycle_profile, cycle_times, sampled_profile
+from model.smg.kinematics import GeometryArrays
+from optimizer import OptimizationRun, resolve_spec
+
+
+def _vectors():
+    rng = np.random.default_rng(5)
+    n = 40
+    x = np.column_stack([rng.uniform(0.3, 1.0, n), np.radians(rng.uniform(80, 130, n)),
+                         np.radians(rng.uniform(10, 80, n)), rng.uniform(0.0, 0.15, n), rng.uniform(0.0, 0.08, n)])
+    x[1, 0] = 2.5  # the base axes far apart: l2 < 0
+    x[2, 1:3] = np.radians([60.0, 80.0])  # θ2 < θ3: l2 < 0
+    x[3] = [0.6, np.radians(100.0), np.radians(140.0), 0.05, 0.03]  # l2 > 0, l3 < 0
+    x[4, 3] = -0.01  # w_II < 0
+    x[5, 0] = np.nan  # l2 NaN as well: l2's message first
+    x[6, 4] = -0.02  # a_II < 0
+    return x
+
+
+def test_batch_from_vectors_is_the_designs_built_one_by_one():
+    base = preset()
+    x = _vectors()
+    batch = DesignBatch.from_thesis_vectors(x, base)
+    for i, row in enumerate(x):
+        try:
+            one = DesignBatch.from_designs(design_from_thesis_vector(row, base))
+        except ValueError as e:  # the interchange model refuses it: the batch keeps it, invalid, saying why
+            assert not batch.valid[i]
+            assert batch.reason[i] == str(e) or (
+                "must be > 0" not in str(e) and batch.reason[i] == "design vector: l0 must be > 0, w_II and a_II >= 0")
+            continue
+        assert batch.valid[i] == one.valid[0] and batch.reason[i] == one.reason[0], i
+        if not one.valid[0]:
+            continue
+        for f in GeometryArrays.__dataclass_fields__:
+            assert np.isclose(getattr(batch.geometry, f)[i], getattr(one.geometry, f)[0], rtol=1e-14, atol=0), (i, f)
+        np.testing.assert_allclose(batch.reference_pose[i], one.reference_pose[0], rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(batch.theta_ref[i], one.theta_ref[0], rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(batch.alpha[i], one.alpha[0], rtol=1e-13, atol=1e-13)
+        for cb, co in zip(batch.constructions, one.constructions):
+            for f in cb.__dataclass_fields__:
+                np.testing.assert_array_equal(np.asarray(getattr(cb, f))[i], np.asarray(getattr(co, f))[0], err_msg=f)
+        for f in ("mass", "com", "inertia"):
+            np.testing.assert_array_equal(getattr(batch.bodies, f)[i], getattr(one.bodies, f)[0])
+        # the kernels' packing: the same rows (the batch shares one unit-length construction)
+        for a, b in zip(batch.kernel_arrays[:1] + batch.kernel_arrays[2:3] + batch.kernel_arrays[4:5],
+                        one.kernel_arrays[:1] + one.kernel_arrays[2:3] + one.kernel_arrays[4:5]):
+            np.testing.assert_allclose(a[i], b[0], rtol=1e-13, atol=1e-15)
+    assert batch.valid.sum() >= 20 and not batch.valid[1:7].any()
+
+
+def test_reasons_of_unusable_vectors_name_the_first_failing_check():
+    batch = DesignBatch.from_thesis_vectors(_vectors(), preset())
+    r = batch.reason
+    assert r[1].startswith("geometry.l2: the design vector gives l2 = -")
+    assert r[2].startswith("geometry.l2: the design vector gives l2 = -") and r[2].endswith(" m, must be > 0")
+    assert r[3].startswith("geometry.l3: the design vector gives l3 = -")
+    assert r[4] == r[6] == "design vector: l0 must be > 0, w_II and a_II >= 0"
+    assert r[5] == "geometry.l2: the design vector gives l2 = nan m, must be > 0"
+    assert all(m == "" or m.startswith(("geometry.l2: ", "geometry.l3: ")) for m in r[7:])
+
+
+def test_shared_parts_are_read_only_views():
+    batch = DesignBatch.from_thesis_vectors(_vectors()[7:], preset())
+    with pytest.raises(ValueError, match="read-only"):
+        batch.constructions[0].props[0, 0, 0] = 1.0
+    with pytest.raises(ValueError, match="read-only"):
+        batch.bodies.mass[0, 0] = 1.0
+    with pytest.raises(ValueError, match="read-only"):
+        sampled_profile(32).y[0] = 1.0
+
+
+def test_cycle_poses_from_the_cached_profile():
+    ref = np.array([[0.4, 0.01, 0.7, 0.1], [0.5, 0.0, 0.65, 0.0]])
+    rho = np.array([2.0, 3.0])
+    prof = cycle_profile(cycle_times(17))
+    p = cycle_poses(ref, rho, 17)
+    assert p.shape == (2, 17, 4)
+    for d in range(2):
+        np.testing.assert_array_equal(p[d, :, 0], ref[d, 0])
+        np.testing.assert_allclose(p[d, :, 1], ref[d, 1] + prof.y, rtol=0, atol=1e-16)
+        np.testing.assert_allclose(p[d, :, 2], ref[d, 2] - 0.025 * prof.w, rtol=0, atol=1e-16)
+        np.testing.assert_allclose(p[d, :, 3], ref[d, 3] + prof.psi / rho[d], rtol=0, atol=1e-15)
+    # the ends of the cycle: y = ∓0.15 m on the ground (w = 0), ψ = −π/2 at the start
+    np.testing.assert_allclose(p[0, 0], [0.4, 0.01 - 0.15, 0.7, 0.1 - np.pi / 4], atol=1e-15)
+    np.testing.assert_allclose(p[0, -1], p[0, 0], atol=1e-15)  # back where it started
+
+
+def _dominated(f, others):
+    return bool(np.any(np.all(others <= f, axis=1) & np.any(others < f, axis=1)))
+
+
+def test_generation_record_describes_the_population():
+    run = OptimizationRun(resolve_spec({"preset": "thesis", "algorithm": {"population": 30, "generations": 12}}))
+    for _ in range(12):
+        rec = run.step()
+        X, F, G = run.algorithm.pop.get("X", "F", "G")
+        feas = np.all(G <= 0, axis=1)
+        assert rec["feasible"] == int(feas.sum())
+        Ff = F[feas]
+        front = np.array([f for f in Ff if not _dominated(f, Ff)])
+        assert rec["non_dominated"] == len(front)
+        # hypervolume of the 2-D front against the reference (0, 0) of the two maximised indices
+        ref = np.zeros(2)
+        pts = front[np.argsort(front[:, 0])]
+        hv, top = 0.0, ref[1]
+        for f in pts:
+            if f[1] < top:
+                hv += (ref[0] - f[0]) * (top - f[1])
+                top = f[1]
+        assert rec["hypervolume"] == pytest.approx(hv, rel=1e-12)
+        for j, o in enumerate(run.spec.objectives):
+            key = [k for k in rec["best"] if k.startswith(o.name)][0]
+            assert rec["best"][key] == pytest.approx(-front[:, j].min() * run.problem.reference_value(o), rel=1e-14)
+    assert rec["feasible"] > 0 and rec["non_dominated"] > 1
