@@ -117,7 +117,7 @@ def main() -> int:
           f"({replayed / zdt:.2f} × ZDT1)")
     print(f"thesis run (population 100, {g} generations)          : {ours:7.2f} s   ratio {ours / zdt:.2f} "
           f"(goal ≤ 1.5); {ours / shape:.2f} × the same-shape problem; ours {1e3 * (ours - replayed) / g:.2f} ms "
-          f"per generation beyond pymoo's; front {len(res.rows())} designs")
+          f"per generation beyond pymoo's (our evaluation, record and set-up); front {len(res.rows())} designs")
     t0 = time.perf_counter()
     spec = resolve_spec({"preset": "thesis-cycle", "algorithm": {"generations": args.cycle_generations}})
     OptimizationRun(spec).run()

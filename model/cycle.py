@@ -105,10 +105,14 @@ def cycle_profile(t) -> CycleProfile:
     return CycleProfile(t, y, sign * dy, d2y, w, sign * dw, d2w, psi, sign * dpsi, d2psi)
 
 
-@lru_cache(maxsize=32)
 def sampled_profile(n: int) -> CycleProfile:
     """:func:`cycle_profile` at the n samples of :func:`cycle_times`, computed once per n (an
     optimiser asks for the same samples every generation); its arrays are read-only."""
+    return _sampled_profile(cycle_times(n).size)
+
+
+@lru_cache(maxsize=32)
+def _sampled_profile(n: int) -> CycleProfile:
     prof = cycle_profile(cycle_times(n))
     for f in fields(prof):
         getattr(prof, f.name).flags.writeable = False

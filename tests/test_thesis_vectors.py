@@ -124,3 +124,27 @@ def test_generation_record_describes_the_population():
             key = [k for k in rec["best"] if k.startswith(o.name)][0]
             assert rec["best"][key] == pytest.approx(-front[:, j].min() * run.problem.reference_value(o), rel=1e-14)
     assert rec["feasible"] > 0 and rec["non_dominated"] > 1
+    # the run's front: those same designs, ordered by the first objective (then the second)
+    res = run.result()
+    assert sorted(map(tuple, res.F)) == sorted(map(tuple, front))
+    assert [tuple(f) for f in res.F] == sorted(map(tuple, res.F))
+
+
+def test_shared_parts_are_not_pickled_at_full_size():
+    import pickle
+
+    run = OptimizationRun(resolve_spec({"preset": "thesis", "algorithm": {"population": 20, "generations": 1}}))
+    size = len(pickle.dumps(run.problem.ctx))
+    for n in (100, 37, 64):
+        run.problem.evaluate_population(np.tile((run.problem.xl + run.problem.xu) / 2, (n, 1)))
+    assert len(pickle.dumps(run.problem.ctx)) < 1.1 * size
+    again = pickle.loads(pickle.dumps(run.problem.ctx))
+    x = np.tile((run.problem.xl + run.problem.xu) / 2, (5, 1))
+    np.testing.assert_array_equal(again.space.decode(x)[0].kernel_arrays[0], run.problem.space.decode(x)[0].kernel_arrays[0])
+
+
+def test_the_cycle_samples_by_any_integer():
+    np.testing.assert_array_equal(cycle_poses(np.zeros(4), 2.0, np.array(8)), cycle_poses(np.zeros(4), 2.0, 8))
+    for bad in (1, 2.5, True, "4", None):
+        with pytest.raises((ValueError, TypeError)):
+            cycle_poses(np.zeros(4), 2.0, bad)

@@ -201,6 +201,11 @@ class DesignBatch:
     def _repeats(self) -> dict:
         return {}
 
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state.pop("_repeats", None)  # views of this batch: rebuilt on use, not pickled at full size
+        return state
+
     def repeated(self, n: int) -> tuple[tuple[JointConstruction, JointConstruction], BodyArrays]:
         """The first design's (proximal, distal) constructions and bodies for n designs, as
         read-only views (kept for the last few n: an optimiser asks for the same n every
