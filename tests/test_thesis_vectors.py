@@ -140,7 +140,8 @@ def test_shared_parts_are_not_pickled_at_full_size():
     assert len(pickle.dumps(run.problem.ctx)) < 1.1 * size
     again = pickle.loads(pickle.dumps(run.problem.ctx))
     x = np.tile((run.problem.xl + run.problem.xu) / 2, (5, 1))
-    np.testing.assert_array_equal(again.space.decode(x)[0].kernel_arrays[0], run.problem.space.decode(x)[0].kernel_arrays[0])
+    np.testing.assert_array_equal(again.space.decode(x)[0].kernel_arrays[0],
+                                  run.problem.space.decode(x)[0].kernel_arrays[0])
 
 
 def test_the_cycle_samples_by_any_integer():
