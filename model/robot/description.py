@@ -25,6 +25,7 @@ Validation gives one line per problem, naming the field.
 
 from __future__ import annotations
 
+from functools import cache
 from typing import Annotated, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -35,6 +36,14 @@ from .expressions import ExpressionError, parse_expression
 __all__ = ["RobotDescription", "Value", "Vec3", "PAIR_KINDS", "MEMBER_JOINTS", "GROUND"]
 
 GROUND = "ground"
+#: the fields of a description's parts that hold no number or expression
+_NOT_NUMBERS = frozenset({"name", "parent", "child", "kind", "section", "body", "motion", "held", "locked_hinges"})
+
+
+@cache
+def _number_fields(cls) -> tuple[str, ...]:
+    """The fields of a part's model that may hold numbers or expressions."""
+    return tuple(f for f in cls.model_fields if f not in _NOT_NUMBERS)
 PAIR_KINDS = ("R", "P", "H", "C", "U", "S", "F")
 MEMBER_JOINTS = ("member", "Pi", "SPi")
 
@@ -198,24 +207,26 @@ class RobotDescription(_M):
         if self.platform.body not in bodies:
             raise ValueError(f"platform.body: no body {self.platform.body!r}")
         self._sections_known()
+        names = frozenset(names)
         self._expressions_known(names)
-        self._values_valid()
-        self._members_have_length()
+        self._values_valid(names)
+        self._members_have_length(names)
         from .topology import limbs_of
 
         limbs_of(self)  # every body on one chain from the ground to the platform
         return self
 
-    def _values_valid(self) -> None:
+    def _values_valid(self, names: frozenset) -> None:
         """Every value finite once evaluated; masses and inertias not negative; axes not zero
         (and a U's or an F's two axes not parallel); body axes orthonormal; a centre of mass for
-        every body with mass; a reference pose of the motion type's size."""
+        every body with mass; a reference pose of the motion type's size.  names: the
+        parameters' names."""
         import numpy as np
 
         from .expressions import evaluate
 
         def num(v, where):
-            x = float(evaluate(v, self.parameters))
+            x = float(v) if type(v) is float else float(evaluate(v, self.parameters, names))
             if not np.isfinite(x):
                 raise ValueError(f"{where}: evaluates to {x} (a finite number is needed)")
             return x
@@ -286,13 +297,13 @@ class RobotDescription(_M):
                              f"got {len(self.reference_pose)}")
         vec(self.reference_pose, "reference_pose")
 
-    def _members_have_length(self) -> None:
+    def _members_have_length(self, names: frozenset) -> None:
         import numpy as np
 
         from .expressions import evaluate
 
         def point(v):
-            return np.array([float(evaluate(x, self.parameters)) for x in v])
+            return np.array([float(x) if type(x) is float else float(evaluate(x, self.parameters, names)) for x in v])
 
         for i, j in enumerate(self.joints):
             if isinstance(j, MemberJoint):
@@ -329,8 +340,21 @@ class RobotDescription(_M):
                 for k, m in enumerate(j.members):
                     check(m.section, f"joints.{i}.members.{k}.section")
 
-    def _expressions_known(self, names: set[str]) -> None:
-        not_numbers = {"name", "parent", "child", "kind", "section", "body", "motion", "held", "locked_hinges"}
+    def _expressions_known(self, names: frozenset) -> None:
+        def known(value) -> bool:  # the check without the messages: most descriptions pass it
+            if type(value) is float:
+                return True
+            if isinstance(value, str):
+                try:
+                    parse_expression(value, names)
+                except ExpressionError:
+                    return False
+                return True
+            if isinstance(value, list):
+                return all(known(v) for v in value)
+            if isinstance(value, _M):
+                return all(known(getattr(value, f)) for f in _number_fields(type(value)))
+            return True
 
         def walk(value, where):
             if isinstance(value, str):
@@ -342,16 +366,15 @@ class RobotDescription(_M):
                 for k, v in enumerate(value):
                     walk(v, f"{where}.{k}")
             elif isinstance(value, _M):
-                for f in type(value).model_fields:
-                    if f not in not_numbers:
-                        walk(getattr(value, f), f"{where}.{f}")
+                for f in _number_fields(type(value)):
+                    walk(getattr(value, f), f"{where}.{f}")
 
-        for i, b in enumerate(self.bodies):
-            walk(b, f"bodies.{i}")
-        for i, j in enumerate(self.joints):
-            walk(j, f"joints.{i}")
-        walk(self.platform, "platform")
-        walk(self.reference_pose, "reference_pose")
+        parts = [(b, f"bodies.{i}") for i, b in enumerate(self.bodies)]
+        parts += [(j, f"joints.{i}") for i, j in enumerate(self.joints)]
+        parts += [(self.platform, "platform"), (self.reference_pose, "reference_pose")]
+        for value, where in parts:
+            if not known(value):
+                walk(value, where)  # raises, naming the field
 
     def section(self, sec):
         return self.sections[sec] if isinstance(sec, str) else sec

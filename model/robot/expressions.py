@@ -91,10 +91,11 @@ def _eval(node, params: dict):
     return FUNCTIONS[node.func.id](*(_eval(a, params) for a in node.args))
 
 
-def evaluate(value, params: dict):
-    """A number, or an expression string evaluated with `params` (name → float or array)."""
+def evaluate(value, params: dict, names: frozenset | None = None):
+    """A number, or an expression string evaluated with `params` (name → float or array);
+    names: ``frozenset(params)`` when the caller evaluates many values over the same params."""
     if isinstance(value, str):
-        tree = parse_expression(value, params)
+        tree = _checked(value, names if names is not None else frozenset(params))
         try:
             with np.errstate(all="ignore"):
                 return np.asarray(_eval(tree, params), dtype=float)
