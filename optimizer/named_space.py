@@ -19,6 +19,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from model import describe_validation_error
+from model.robot.description import VALUES_CHECKED, RobotDescription
 from model.robots import any_preset, design_from_data
 
 from .spec import NamedDesignSpaceSpec, RunSpec
@@ -139,6 +140,25 @@ class NamedDesignSpace:
         self.xu = np.array(hi, dtype=float)
         self.integer = np.array(integer, dtype=bool)
         self.fixed = self.xl == self.xu  # one choice, or an integer interval of one value
+        self.by_values = self._by_values()
+
+    def _by_values(self) -> bool:
+        """Whether every design of the space is the base description with other numbers for its
+        parameters and other section fields: then a population's value checks run over the
+        stacked parameters at once (`RobotDescription.value_failures`) and each design's
+        validation checks its sections alone (the structure is the base's, already validated)."""
+        if not isinstance(self.base, RobotDescription):
+            return False
+        for v in self.spec.variables:
+            for t in v.targets:
+                parts = t.split(".")
+                if parts[0] == "sections" and len(parts) >= 3 and parts[1] in self.base.sections:
+                    continue
+                if parts[0] != "parameters" or len(parts) != 2 or parts[1] not in self.base.parameters:
+                    return False
+                if v.choices is not None and not all(type(c) in (int, float) for c in v.choices):
+                    return False
+        return True
 
     @property
     def n_var(self) -> int:
@@ -188,9 +208,17 @@ class NamedDesignSpace:
         x = self.repair(np.atleast_2d(np.asarray(x, dtype=float)))
         designs, index = [], []
         reason = np.full(len(x), "", dtype=object)
-        for i, row in enumerate(x):
+        datas = [self.data_of(row) for row in x]
+        checked = np.zeros(len(x), dtype=bool)
+        if self.by_values and len(x):
+            params = {k: np.array([d["parameters"][k] for d in datas], dtype=float) for k in self.base.parameters}
+            checked = ~self.base.value_failures(params, len(x))
+        for i, data in enumerate(datas):
             try:
-                designs.append(design_from_data(self.data_of(row)))
+                if checked[i]:
+                    designs.append(RobotDescription.model_validate(data, context={VALUES_CHECKED: True}))
+                else:  # every check, naming the first that fails
+                    designs.append(design_from_data(data))
                 index.append(i)
             except ValidationError as e:
                 reason[i] = "invalid design: " + describe_validation_error(e).splitlines()[0]

@@ -149,3 +149,35 @@ def test_the_cycle_samples_by_any_integer():
     for bad in (1, 2.5, True, "4", None):
         with pytest.raises((ValueError, TypeError)):
             cycle_poses(np.zeros(4), 2.0, bad)
+
+
+def test_a_population_validated_at_once_is_each_design_validated_alone():
+    """The generic path's decode: the value checks over the stacked parameters, then each design's
+    sections; against every design validated on its own (`by_values` off), on a space whose
+    vectors break designs in the ways a number can: a zero-length member (L = 0), a negative mass,
+    a negative section width, a wall too thick for its section; the rest valid."""
+    spec = resolve_spec({"preset": "orthoglide", "design_space": {"variables": [
+        {"path": "parameters.L", "bounds": [0.0, 0.4]},
+        {"path": "parameters.m_slider", "bounds": [-1.0, 2.0]},
+        {"path": "parameters.s", "bounds": [0.05, 0.12]},
+        {"path": "sections.leg.width_n", "bounds": [-0.01, 0.04]},
+        {"path": "sections.leg.wall", "bounds": [0.001, 0.004]}]}})
+    space = OptimizationRun(spec).problem.space
+    assert space.by_values
+    rng = np.random.default_rng(3)
+    x = rng.uniform(space.xl, space.xu, (300, space.n_var))
+    x[:4] = [[0.31, 1.5, 0.08, 0.02, 0.002], [0.0, 1.5, 0.08, 0.02, 0.002], [0.31, -0.5, 0.08, 0.02, 0.002],
+             [0.25, 1.0, 0.1, -0.005, 0.002]]
+    fast = space.decode(x)
+    space.by_values = False
+    slow = space.decode(x)
+    np.testing.assert_array_equal(fast[1], slow[1])
+    assert list(fast[2]) == list(slow[2])
+    assert [d.model_dump() for d in fast[0]] == [d.model_dump() for d in slow[0]]
+    r = fast[2]
+    assert r[0] == "" and "joints.2.c2: a member of zero length" in r[1] and "must not be negative" in r[2]
+    assert "width_n" in r[3]
+    kinds = ("must not be negative", "zero length", "width_n: Input should be greater than 0",
+             "wall", "")  # the value checks over the stack; pydantic's and the sections' own per design
+    assert all(any(k in m for k in kinds) for m in r)
+    assert all(sum(k in m for m in r) >= (1 if k == "zero length" else 10) for k in kinds)

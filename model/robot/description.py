@@ -28,7 +28,8 @@ from __future__ import annotations
 from functools import cache
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, model_validator
 
 from ..parts import Material, Section
 from .expressions import ExpressionError, parse_expression
@@ -36,6 +37,10 @@ from .expressions import ExpressionError, parse_expression
 __all__ = ["RobotDescription", "Value", "Vec3", "PAIR_KINDS", "MEMBER_JOINTS", "GROUND"]
 
 GROUND = "ground"
+#: a validation context key: ``model_validate(data, context={VALUES_CHECKED: True})`` skips every
+#: check but the sections' (see `RobotDescription.value_failures`); for callers that derive designs
+#: from a validated one by parameter values and section fields only
+VALUES_CHECKED = object()
 #: the fields of a description's parts that hold no number or expression
 _NOT_NUMBERS = frozenset({"name", "parent", "child", "kind", "section", "body", "motion", "held", "locked_hinges"})
 
@@ -167,6 +172,14 @@ class PlatformSpec(_M):
     cycle_rotation_ratio: Value = 1.0
 
 
+def _cross(a, b):
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def _norm(a):
+    return np.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
+
+
 class RobotDescription(_M):
     """A robot as data (see the module doc)."""
 
@@ -182,7 +195,13 @@ class RobotDescription(_M):
     reference_pose: Annotated[list[Value], Field(min_length=3, max_length=6)]
 
     @model_validator(mode="after")
-    def _consistent(self):
+    def _consistent(self, info: ValidationInfo):
+        if info.context and info.context.get(VALUES_CHECKED):
+            # the caller vouches for everything but the sections: this description is an already
+            # validated one with other parameter values (which `value_failures` passed) and
+            # other section fields (checked here)
+            self._sections_known()
+            return self
         names = set(self.parameters)
         for p in names:
             if not p.isidentifier():
@@ -209,117 +228,154 @@ class RobotDescription(_M):
         self._sections_known()
         names = frozenset(names)
         self._expressions_known(names)
-        self._values_valid(names)
-        self._members_have_length(names)
+        for failed, message in self._value_checks(self.parameters, names):
+            if failed:
+                raise ValueError(message())
         from .topology import limbs_of
 
         limbs_of(self)  # every body on one chain from the ground to the platform
         return self
 
-    def _values_valid(self, names: frozenset) -> None:
-        """Every value finite once evaluated; masses and inertias not negative; axes not zero
-        (and a U's or an F's two axes not parallel); body axes orthonormal; a centre of mass for
-        every body with mass; a reference pose of the motion type's size.  names: the
-        parameters' names."""
-        import numpy as np
+    def value_failures(self, parameters: dict, n: int) -> np.ndarray:
+        """Which of n designs of this description's structure, with `parameters` {name: (n,)
+        array, every name of its own} instead of its own, fail one of its value checks: (n,) bool.
+        The checks of validation (`_value_checks`) over the stacked parameters at once; a design
+        that passes them is valid with those parameters (given sections that pass their own
+        checks)."""
+        if set(parameters) != set(self.parameters):
+            raise ValueError("value_failures: give every parameter of the description, and no other")
+        bad = np.zeros(n, dtype=bool)
+        with np.errstate(all="ignore"):
+            for failed, _ in self._value_checks(parameters, frozenset(parameters)):
+                bad |= np.broadcast_to(np.asarray(failed, dtype=bool), (n,))
+        return bad
 
+    def _value_checks(self, params: dict, names: frozenset):
+        """The value checks, in order, as (failed, message) pairs: every value finite once evaluated;
+        masses and inertias not negative; a centre of mass for every body with mass; axes not zero
+        (and a U's or an F's two axes not parallel); body axes orthonormal; joint ranges ordered; an
+        SPi's bars not all on one line; a positive cycle rotation ratio; a reference pose of the
+        motion type's size; then every member of non-zero length and no Π-joint flattened.
+        `failed` is a bool for scalar parameters, or a bool array (one per design) where params are
+        arrays; `message()` the error's text (scalar parameters).  Validation raises at the first
+        failure; `value_failures` ors them all."""
         from .expressions import evaluate
 
+        def value(v):
+            return float(v) if type(v) is float else evaluate(v, params, names)
+
+        last = [0.0]
+
         def num(v, where):
-            x = float(v) if type(v) is float else float(evaluate(v, self.parameters, names))
-            if not np.isfinite(x):
-                raise ValueError(f"{where}: evaluates to {x} (a finite number is needed)")
-            return x
+            x = last[0] = value(v)
+            yield ~np.isfinite(x), lambda: f"{where}: evaluates to {float(x)} (a finite number is needed)"
 
-        def vec(v, where):
-            return np.array([num(x, f"{where}.{k}") for k, x in enumerate(v)])
+        def vec(v, where, out):
+            for k, x in enumerate(v):
+                yield from num(x, f"{where}.{k}")
+                out.append(last[0])
 
-        def unit(v, where):
-            a = vec(v, where)
-            if np.linalg.norm(a) < 1e-12:
-                raise ValueError(f"{where}: a zero vector (an axis needs a direction)")
-            return a / np.linalg.norm(a)
+        def unit(v, where, out):
+            a = []
+            yield from vec(v, where, a)
+            length = _norm(a)
+            yield length < 1e-12, lambda: f"{where}: a zero vector (an axis needs a direction)"
+            out.extend(c / length for c in a)
 
         for i, b in enumerate(self.bodies):
             where = f"bodies.{i}"
-            mass = num(b.mass, f"{where}.mass")
-            inertia = vec(b.inertia_diag, f"{where}.inertia_diag")
-            if mass < 0 or np.any(inertia < 0):
-                raise ValueError(f"{where}: mass and principal inertias must not be negative")
-            if mass > 0 and b.com is None:
-                raise ValueError(f"{where}.com: a body with mass needs its centre of mass")
-            if b.com is not None:
-                vec(b.com, f"{where}.com")
+            yield from num(b.mass, f"{where}.mass")
+            mass = last[0]
+            inertia = []
+            yield from vec(b.inertia_diag, f"{where}.inertia_diag", inertia)
+            yield ((mass < 0) | (inertia[0] < 0) | (inertia[1] < 0) | (inertia[2] < 0),
+                   lambda where=where: f"{where}: mass and principal inertias must not be negative")
+            if b.com is None:
+                yield mass > 0, lambda where=where: f"{where}.com: a body with mass needs its centre of mass"
+            else:
+                yield from vec(b.com, f"{where}.com", [])
             if b.ref is not None:
-                vec(b.ref, f"{where}.ref")
+                yield from vec(b.ref, f"{where}.ref", [])
             if b.axes is not None:
-                ax = np.stack([vec(a, f"{where}.axes.{k}") for k, a in enumerate(b.axes)], -1)
-                if np.max(np.abs(ax.T @ ax - np.eye(3))) > 1e-9:
-                    raise ValueError(f"{where}.axes: the principal axes must be three orthonormal vectors")
+                ax = []
+                for k, a in enumerate(b.axes):
+                    col = []
+                    yield from vec(a, f"{where}.axes.{k}", col)
+                    ax.append(col)
+                worst = 0.0
+                for p in range(3):
+                    for q in range(3):
+                        dot = ax[p][0] * ax[q][0] + ax[p][1] * ax[q][1] + ax[p][2] * ax[q][2]
+                        worst = np.maximum(worst, np.abs(dot - (1.0 if p == q else 0.0)))
+                yield worst > 1e-9, lambda where=where: (
+                    f"{where}.axes: the principal axes must be three orthonormal vectors")
         for i, j in enumerate(self.joints):
             where = f"joints.{i}"
             if getattr(j, "range", None) is not None:
                 for k, (lo, hi) in enumerate(j.range):
-                    if not num(lo, f"{where}.range.{k}.0") < num(hi, f"{where}.range.{k}.1"):
-                        raise ValueError(f"{where}.range.{k}: the lower limit must be below the upper")
+                    yield from num(lo, f"{where}.range.{k}.0")
+                    low = last[0]
+                    yield from num(hi, f"{where}.range.{k}.1")
+                    yield np.logical_not(low < last[0]), lambda where=where, k=k: (
+                        f"{where}.range.{k}: the lower limit must be below the upper")
             if isinstance(j, PairJoint):
-                vec(j.point, f"{where}.point")
-                num(j.pitch, f"{where}.pitch")
+                yield from vec(j.point, f"{where}.point", [])
+                yield from num(j.pitch, f"{where}.pitch")
                 if j.axis is not None:
-                    e = unit(j.axis, f"{where}.axis")
+                    e = []
+                    yield from unit(j.axis, f"{where}.axis", e)
                     if j.axis2 is not None:
-                        e2 = unit(j.axis2, f"{where}.axis2")
-                        if np.linalg.norm(np.cross(e, e2)) < 1e-9:
-                            raise ValueError(f"{where}.axis2: parallel to axis (the joint's two axes must differ)")
+                        e2 = []
+                        yield from unit(j.axis2, f"{where}.axis2", e2)
+                        yield _norm(_cross(e, e2)) < 1e-9, lambda where=where: (
+                            f"{where}.axis2: parallel to axis (the joint's two axes must differ)")
             elif isinstance(j, MemberJoint):
-                vec(j.point, f"{where}.point")
-                vec(j.point2, f"{where}.point2")
-                unit(j.n, f"{where}.n")
+                yield from vec(j.point, f"{where}.point", [])
+                yield from vec(j.point2, f"{where}.point2", [])
+                yield from unit(j.n, f"{where}.n", [])
             else:
-                vec(j.c1, f"{where}.c1")
-                vec(j.c2, f"{where}.c2")
+                yield from vec(j.c1, f"{where}.c1", [])
+                yield from vec(j.c2, f"{where}.c2", [])
                 for key in ("n", "q") if isinstance(j, PiJoint) else ("t",):
-                    unit(getattr(j, key), f"{where}.{key}")
+                    yield from unit(getattr(j, key), f"{where}.{key}", [])
+                offsets = []
                 for k, m in enumerate(j.members):
-                    num(m.offset, f"{where}.members.{k}.offset")
-                    num(m.offset_n, f"{where}.members.{k}.offset_n")
+                    yield from num(m.offset, f"{where}.members.{k}.offset")
+                    offsets.append(last[0])
+                    yield from num(m.offset_n, f"{where}.members.{k}.offset_n")
                 if isinstance(j, SPiJoint):
-                    offsets = {num(m.offset, f"{where}.members.{k}.offset") for k, m in enumerate(j.members)}
-                    if len(offsets) < 2:
-                        raise ValueError(f"{where}.members: the bars must not all lie on one line (offsets differ)")
-        vec(self.platform.tcp, "platform.tcp")
-        vec(self.platform.home_orientation, "platform.home_orientation")
-        if num(self.platform.cycle_rotation_ratio, "platform.cycle_rotation_ratio") <= 0:
-            raise ValueError("platform.cycle_rotation_ratio: must be positive")
+                    differ = False
+                    for o in offsets[1:]:
+                        differ = differ | (o != offsets[0])
+                    yield np.logical_not(differ), lambda where=where: (
+                        f"{where}.members: the bars must not all lie on one line (offsets differ)")
+        yield from vec(self.platform.tcp, "platform.tcp", [])
+        yield from vec(self.platform.home_orientation, "platform.home_orientation", [])
+        yield from num(self.platform.cycle_rotation_ratio, "platform.cycle_rotation_ratio")
+        yield np.logical_not(last[0] > 0), lambda: "platform.cycle_rotation_ratio: must be positive"
         size = {"3T": 3, "3T1R": 4, "6": 6}[self.platform.motion]
-        if len(self.reference_pose) != size:
-            raise ValueError(f"reference_pose: a {self.platform.motion} platform's pose has {size} values, "
-                             f"got {len(self.reference_pose)}")
-        vec(self.reference_pose, "reference_pose")
-
-    def _members_have_length(self, names: frozenset) -> None:
-        import numpy as np
-
-        from .expressions import evaluate
-
-        def point(v):
-            return np.array([float(x) if type(x) is float else float(evaluate(x, self.parameters, names)) for x in v])
-
+        yield len(self.reference_pose) != size, lambda: (
+            f"reference_pose: a {self.platform.motion} platform's pose has {size} values, "
+            f"got {len(self.reference_pose)}")
+        yield from vec(self.reference_pose, "reference_pose", [])
+        # every member of non-zero length, no parallelogram flattened
         for i, j in enumerate(self.joints):
             if isinstance(j, MemberJoint):
-                a, b, where = point(j.point), point(j.point2), f"joints.{i}.point2"
+                ends, where = (j.point, j.point2), f"joints.{i}.point2"
             elif isinstance(j, (PiJoint, SPiJoint)):
-                a, b, where = point(j.c1), point(j.c2), f"joints.{i}.c2"
+                ends, where = (j.c1, j.c2), f"joints.{i}.c2"
             else:
                 continue
-            if not np.all(np.isfinite(a - b)) or np.linalg.norm(b - a) < 1e-9:
-                raise ValueError(f"{where}: a member of zero length (its two ends coincide)")
+            a, b = ([value(x) for x in e] for e in ends)
+            span = [q - p for p, q in zip(a, b)]
+            length = _norm(span)
+            yield ~(np.isfinite(span[0]) & np.isfinite(span[1]) & np.isfinite(span[2])) | (length < 1e-9), \
+                lambda where=where: f"{where}: a member of zero length (its two ends coincide)"
             if isinstance(j, (PiJoint, SPiJoint)):
-                d = (b - a) / np.linalg.norm(b - a)
-                side = point(j.q if isinstance(j, PiJoint) else j.t)
-                if np.linalg.norm(np.cross(d, side)) < 1e-9 * max(np.linalg.norm(side), 1e-300):
-                    raise ValueError(f"joints.{i}: the members are parallel to the ball-pair/short side "
-                                     "(a flattened parallelogram)")
+                d = [c / length for c in span]
+                side = [value(x) for x in (j.q if isinstance(j, PiJoint) else j.t)]
+                yield _norm(_cross(d, side)) < 1e-9 * np.maximum(_norm(side), 1e-300), lambda i=i: (
+                    f"joints.{i}: the members are parallel to the ball-pair/short side (a flattened parallelogram)")
 
     def _sections_known(self) -> None:
         from ..parts import check_section
