@@ -90,16 +90,16 @@ class CompiledRobot:
         return len(self.names)
 
 
-def _values(descs, getter):
+def _values(descs, getter, params):
     """getter(desc) → value or list; evaluated per design and stacked: (nd, …).  Where every design
     has the same expressions (one structure, other parameter values) they are evaluated once over
-    the parameters stacked across the designs; plain numbers are stacked as they are."""
+    the parameters stacked across the designs (params, `_stacked_parameters`); plain numbers are
+    stacked as they are."""
     raw = [getter(d) for d in descs]
     nd = len(raw)
     first = raw[0]
     items = first if isinstance(first, list) else [first]
     if nd > 1 and all(r == first for r in raw[1:]) and any(isinstance(x, str) for x in items):
-        params = _stacked_parameters(descs)
         if params is not None:
             vals = [np.broadcast_to(evaluate(x, params), (nd,)) for x in items]
             return np.stack(vals, axis=-1) if isinstance(first, list) else vals[0].copy()
@@ -139,21 +139,22 @@ def _structure_key(d: RobotDescription):
     return joints, bodies, d.platform.body, d.platform.motion, len(d.reference_pose)
 
 
-def _joint_factors(j, get, nd) -> tuple[list[tuple[np.ndarray, int, float]], int, dict]:
-    """(twist, local variable, coefficient) per factor, the number of variables, the data."""
+def _joint_factors(j, ji, get, nd) -> tuple[list[tuple[np.ndarray, int, float]], int, dict]:
+    """(twist, local variable, coefficient) per factor, the number of variables, the data; j the
+    first description's joint number ji (the same joint in every description of the batch)."""
     if isinstance(j, PairJoint):
-        r = get(lambda d, j=j: d.joints[j_index(d, j)].point)
-        e = get(lambda d, j=j: d.joints[j_index(d, j)].axis) if j.axis is not None else np.tile([0.0, 0, 1], (nd, 1))
-        e2 = get(lambda d, j=j: d.joints[j_index(d, j)].axis2) if j.axis2 is not None else None
-        pitch = get(lambda d, j=j: d.joints[j_index(d, j)].pitch)
+        r = get(lambda d, ji=ji: d.joints[ji].point)
+        e = get(lambda d, ji=ji: d.joints[ji].axis) if j.axis is not None else np.tile([0.0, 0, 1], (nd, 1))
+        e2 = get(lambda d, ji=ji: d.joints[ji].axis2) if j.axis2 is not None else None
+        pitch = get(lambda d, ji=ji: d.joints[ji].pitch)
         data = {"point": r, "axis": _unit(e), "axis2": None if e2 is None else _unit(e2), "pitch": pitch,
                 "stiffness": None}
         k = j.kind
         if j.actuation is not None and j.actuation.stiffness is not None:
             n_free = {"R": 1, "P": 1, "H": 1, "C": 2, "U": 2, "S": 3, "F": 3}[k]
 
-            def stiff(d, j=j):
-                v = d.joints[j_index(d, j)].actuation.stiffness
+            def stiff(d, ji=ji):
+                v = d.joints[ji].actuation.stiffness
                 return v if isinstance(v, list) else [v] * n_free
 
             data["stiffness"] = get(stiff)
@@ -179,33 +180,28 @@ def _joint_factors(j, get, nd) -> tuple[list[tuple[np.ndarray, int, float]], int
         e1 = _unit(e2 - np.sum(e2 * n, -1, keepdims=True) * n)
         return [(_trans_twist(e1), 0, 1.0), (_trans_twist(np.cross(n, e1)), 1, 1.0), (_rot_twist(n, r), 2, 1.0)], \
             3, data
-    c1 = get(lambda d, j=j: d.joints[j_index(d, j)].c1) if not isinstance(j, MemberJoint) else None
-    c2 = get(lambda d, j=j: d.joints[j_index(d, j)].c2) if not isinstance(j, MemberJoint) else None
+    c1 = get(lambda d, ji=ji: d.joints[ji].c1) if not isinstance(j, MemberJoint) else None
+    c2 = get(lambda d, ji=ji: d.joints[ji].c2) if not isinstance(j, MemberJoint) else None
     if isinstance(j, MemberJoint):
-        data = {"point": get(lambda d, j=j: d.joints[j_index(d, j)].point),
-                "point2": get(lambda d, j=j: d.joints[j_index(d, j)].point2),
-                "n": _unit(get(lambda d, j=j: d.joints[j_index(d, j)].n))}
+        data = {"point": get(lambda d, ji=ji: d.joints[ji].point),
+                "point2": get(lambda d, ji=ji: d.joints[ji].point2),
+                "n": _unit(get(lambda d, ji=ji: d.joints[ji].n))}
         return [], 0, data
-    offs = np.stack([get(lambda d, j=j, k=k: d.joints[j_index(d, j)].members[k].offset)
+    offs = np.stack([get(lambda d, ji=ji, k=k: d.joints[ji].members[k].offset)
                      for k in range(len(j.members))], axis=-1)
     if isinstance(j, PiJoint):
-        n = _unit(get(lambda d, j=j: d.joints[j_index(d, j)].n))
-        q = _unit(get(lambda d, j=j: d.joints[j_index(d, j)].q))
-        offs_n = np.stack([get(lambda d, j=j, k=k: d.joints[j_index(d, j)].members[k].offset_n)
+        n = _unit(get(lambda d, ji=ji: d.joints[ji].n))
+        q = _unit(get(lambda d, ji=ji: d.joints[ji].q))
+        offs_n = np.stack([get(lambda d, ji=ji, k=k: d.joints[ji].members[k].offset_n)
                            for k in range(len(j.members))], axis=-1)
         data = {"c1": c1, "c2": c2, "n": n, "q": q, "offset": offs, "offset_n": offs_n}
         return [(_rot_twist(n, c1), 0, 1.0), (_rot_twist(n, c2), 0, -1.0)], 1, data
-    t = _unit(get(lambda d, j=j: d.joints[j_index(d, j)].t))
+    t = _unit(get(lambda d, ji=ji: d.joints[ji].t))
     d_home = _unit(c2 - c1)
     m = _unit(np.cross(t, d_home))
     data = {"c1": c1, "c2": c2, "t": t, "offset": offs}
     return [(_rot_twist(t, c1), 0, 1.0), (_rot_twist(m, c1), 1, 1.0), (_rot_twist(m, c2), 1, -1.0),
             (_rot_twist(t, c2), 0, -1.0), (_rot_twist(t, c2), 2, 1.0)], 3, data
-
-
-def j_index(d: RobotDescription, j) -> int:
-    """The index of the joint named like `j` in description `d` (same structure)."""
-    return next(i for i, x in enumerate(d.joints) if x.name == j.name)
 
 
 def compile_robot(descs) -> CompiledRobot:
@@ -220,7 +216,8 @@ def compile_robot(descs) -> CompiledRobot:
             raise ValueError(f"descriptions.{i}: a batch of descriptions must share one structure (the same bodies, "
                              "joints, actuations, locked hinges and given points; only the numbers may differ)")
     nd = len(descs)
-    get = lambda getter: _values(descs, lambda d: getter(d))  # noqa: E731
+    params = _stacked_parameters(descs) if nd > 1 else None
+    get = lambda getter: _values(descs, getter, params)  # noqa: E731
     limbs = limbs_of(first)
     factors: list[list[Factor]] = []
     n_vars: list[int] = []
@@ -230,7 +227,7 @@ def compile_robot(descs) -> CompiledRobot:
         nv = 0
         for ji, fwd in zip(limb.joints, limb.forward):
             j = first.joints[ji]
-            local, count, data = _joint_factors(j, get, nd)
+            local, count, data = _joint_factors(j, ji, get, nd)
             if not fwd:
                 local = [(tw, v, -c) for tw, v, c in reversed(local)]
             joints[ji] = JointArrays(ji, j, li, len(fs), len(local), list(range(nv, nv + count)), fwd, data)
@@ -249,14 +246,22 @@ def compile_robot(descs) -> CompiledRobot:
             if b.axes is not None else np.broadcast_to(np.eye(3), (nd, 3, 3))
         bodies[b.name] = {"mass": mass, "com": com, "ref": ref, "inertia": inertia, "axes": axes}
     sections: dict[tuple[int, int], SectionProperties] = {}
+    known: list[dict] = [{} for _ in descs]  # per design, a named section's properties, once
+
+    def props_of(i, sec):
+        d = descs[i]
+        if not isinstance(sec, str):
+            return section_properties(sec, d.materials)
+        if sec not in known[i]:
+            known[i][sec] = section_properties(d.section(sec), d.materials)
+        return known[i][sec]
+
     for ji, j in enumerate(first.joints):
         if isinstance(j, MemberJoint):
-            props = [section_properties(d.section(d.joints[ji].section), d.materials) for d in descs]
-            sections[(ji, 0)] = _stack(props)
+            sections[(ji, 0)] = _stack([props_of(i, d.joints[ji].section) for i, d in enumerate(descs)])
         elif isinstance(j, (PiJoint, SPiJoint)):
             for k in range(len(j.members)):
-                props = [section_properties(d.section(d.joints[ji].members[k].section), d.materials) for d in descs]
-                sections[(ji, k)] = _stack(props)
+                sections[(ji, k)] = _stack([props_of(i, d.joints[ji].members[k].section) for i, d in enumerate(descs)])
     tcp = get(lambda d: d.platform.tcp)
     ref = np.stack([np.array([float(evaluate(v, d.parameters)) for v in d.reference_pose]) for d in descs]) \
         if len({len(d.reference_pose) for d in descs}) == 1 else None
