@@ -181,3 +181,51 @@ def test_a_population_validated_at_once_is_each_design_validated_alone():
              "wall", "")  # the value checks over the stack; pydantic's and the sections' own per design
     assert all(any(k in m for k in kinds) for m in r)
     assert all(sum(k in m for m in r) >= (1 if k == "zero length" else 10) for k in kinds)
+
+
+def test_every_value_check_over_the_stack_names_the_same_first_error(monkeypatch):
+    """A description whose parameters reach a body's axes, a joint's range and axis, a Π-joint's
+    short side and the cycle ratio: one row breaking each check, each with the error a designer
+    would read, the same through the stacked checks as alone; and the rows that pass are indeed
+    validated without re-running the checks."""
+    import json
+    from pathlib import Path
+
+    from model.robot import description as desc
+
+    d = json.loads((Path(__file__).resolve().parents[1] / "model" / "data" / "orthoglide-reference.json").read_text())
+    d["parameters"].update(k=1.0, lo=-1.0, rho=1.0, qx=0.0, qz=1.0, ax=1.0)
+    d["bodies"][-1]["axes"] = [[1, 0, 0], [0, "k", 0], [0, 0, 1]]
+    d["joints"][1].update(range=[["lo", 1.0]], axis=[0, 0, "ax"])
+    d["joints"][2]["q"] = ["qx", 0, "qz"]
+    d["platform"]["cycle_rotation_ratio"] = "rho"
+    names = ["k", "lo", "rho", "qx", "qz", "ax"]
+    spec = resolve_spec({"preset": "orthoglide", "robot": d, "design_space": {"variables": [
+        {"path": f"parameters.{n}", "bounds": b} for n, b in
+        zip(names, ([0.5, 1.5], [-2.0, 2.0], [-1.0, 2.0], [0.0, 1.0], [0.0, 1.0], [0.0, 1.0]))]}})
+    space = OptimizationRun(spec).problem.space
+    assert space.by_values
+    ok = [1.0, -1.0, 1.0, 0.0, 1.0, 1.0]
+    expected = {"": ok,
+                "invalid design: bodies.9.axes: the principal axes must be three orthonormal vectors": [1.1] + ok[1:],
+                "invalid design: joints.1.range.0: the lower limit must be below the upper": [1.0, 1.5] + ok[2:],
+                "invalid design: platform.cycle_rotation_ratio: must be positive": ok[:2] + [-0.5] + ok[3:],
+                "invalid design: joints.2.q: a zero vector (an axis needs a direction)": ok[:4] + [0.0, 1.0],
+                "invalid design: joints.1.axis: a zero vector (an axis needs a direction)": ok[:5] + [0.0],
+                "invalid design: joints.2: the members are parallel to the ball-pair/short side "
+                "(a flattened parallelogram)": ok[:3] + [1.0, 0.0, 1.0]}
+    x = np.array(list(expected.values()) * 3)
+    calls = []
+    real = desc.RobotDescription.model_validate.__func__
+
+    def spy(cls, data, *args, context=None, **kwargs):
+        calls.append(bool(context and context.get(desc.VALUES_CHECKED)))
+        return real(cls, data, *args, context=context, **kwargs)
+
+    monkeypatch.setattr(desc.RobotDescription, "model_validate", classmethod(spy))
+    fast = space.decode(x)
+    assert list(fast[2]) == list(expected) * 3
+    assert sum(calls) == 3  # the valid rows, validated without re-running the checks
+    space.by_values = False
+    slow = space.decode(x)
+    assert list(slow[2]) == list(fast[2]) and [a.model_dump() for a in fast[0]] == [a.model_dump() for a in slow[0]]

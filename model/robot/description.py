@@ -258,7 +258,10 @@ class RobotDescription(_M):
         motion type's size; then every member of non-zero length and no Π-joint flattened.
         `failed` is a bool for scalar parameters, or a bool array (one per design) where params are
         arrays; `message()` the error's text (scalar parameters).  Validation raises at the first
-        failure; `value_failures` ors them all."""
+        failure; `value_failures` ors them all.  Norms, cross and dot products are written out
+        component by component, so that one design and a stack of designs round alike (bitwise);
+        within a rounding step of a tolerance (1e-12, 1e-9) a verdict may differ from what
+        ``np.linalg.norm`` and ``np.cross`` would give."""
         from .expressions import evaluate
 
         def value(v):
