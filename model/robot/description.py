@@ -34,13 +34,16 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, model_validat
 from ..parts import Material, Section
 from .expressions import ExpressionError, parse_expression
 
-__all__ = ["RobotDescription", "Value", "Vec3", "PAIR_KINDS", "MEMBER_JOINTS", "GROUND"]
+__all__ = ["RobotDescription", "Value", "Vec3", "PAIR_KINDS", "MEMBER_JOINTS", "GROUND", "VALUES_CHECKED"]
 
 GROUND = "ground"
 #: a validation context key: ``model_validate(data, context={VALUES_CHECKED: True})`` skips every
 #: check but the sections' (see `RobotDescription.value_failures`); for callers that derive designs
 #: from a validated one by parameter values and section fields only
 VALUES_CHECKED = object()
+PAIR_KINDS = ("R", "P", "H", "C", "U", "S", "F")
+MEMBER_JOINTS = ("member", "Pi", "SPi")
+
 #: the fields of a description's parts that hold no number or expression
 _NOT_NUMBERS = frozenset({"name", "parent", "child", "kind", "section", "body", "motion", "held", "locked_hinges"})
 
@@ -49,8 +52,7 @@ _NOT_NUMBERS = frozenset({"name", "parent", "child", "kind", "section", "body", 
 def _number_fields(cls) -> tuple[str, ...]:
     """The fields of a part's model that may hold numbers or expressions."""
     return tuple(f for f in cls.model_fields if f not in _NOT_NUMBERS)
-PAIR_KINDS = ("R", "P", "H", "C", "U", "S", "F")
-MEMBER_JOINTS = ("member", "Pi", "SPi")
+
 
 Value = Union[float, Annotated[str, Field(max_length=500)]]
 Vec3 = Annotated[list[Value], Field(min_length=3, max_length=3)]
