@@ -52,6 +52,20 @@ def children(pid: int) -> list[int]:
     return out
 
 
+def worker_children(pid: int) -> list[int]:
+    """The `smg worker` processes among `pid`'s children (not multiprocessing's resource tracker);
+    a child that exits while they are listed (a killed worker, reaped) is not one."""
+    out = []
+    for c in children(pid):
+        try:
+            with open(f"/proc/{c}/cmdline", "rb") as f:
+                if f.read().startswith(b"smg worker"):
+                    out.append(c)
+        except OSError:
+            continue
+    return out
+
+
 def alive(pid: int) -> bool:
     """Whether `pid` is a running (not zombie) process."""
     try:

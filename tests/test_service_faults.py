@@ -14,7 +14,7 @@ import urllib.error
 import urllib.request
 from concurrent.futures import ThreadPoolExecutor
 
-from service_helpers import TINY, alive, children, rss_mb, served, wait_until
+from service_helpers import TINY, alive, rss_mb, served, wait_until, worker_children
 
 from app.storage import open_store
 from optimizer import resolve_spec
@@ -59,7 +59,7 @@ def test_workers_stop_within_seconds_of_a_sigkill_of_their_server(tmp_path):
     run = store.create_run(spec.model_dump(mode="json"), "long", spec.algorithm.generations)
     with served(url, 2, tmp_path, lease_seconds=2.0) as (_base, proc):
         def two_workers():
-            found = [c for c in children(proc.pid) if open(f"/proc/{c}/cmdline", "rb").read().startswith(b"smg worker")]
+            found = worker_children(proc.pid)
             return found if len(found) == 2 else None
 
         workers = wait_until(two_workers, 60, what="two workers")
@@ -169,7 +169,7 @@ def test_workers_exit_mid_generation_when_their_server_is_killed(tmp_path):
         t_gen = time.monotonic()
         wait_until(lambda: store.get_run(run.id).generation >= 2, 120, what="a second generation")
         generation_s = time.monotonic() - t_gen
-        worker = [c for c in children(proc.pid) if open(f"/proc/{c}/cmdline", "rb").read().startswith(b"smg worker")]
+        worker = worker_children(proc.pid)
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(10)
         t0 = time.monotonic()

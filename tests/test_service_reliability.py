@@ -9,7 +9,7 @@ import time
 import urllib.request
 
 import numpy as np
-from service_helpers import served, smg, wait_until
+from service_helpers import served, smg, wait_until, worker_children
 
 from app.storage import open_store
 from optimizer import OptimizationRun, resolve_spec
@@ -128,35 +128,16 @@ def test_get_run_stays_fast_while_two_workers_compute(tmp_path):
             assert json.loads(r.read())["generation"] > 0
 
 
-def _children(pid: int) -> set[int]:
-    out = set()
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat") as fh:
-                    fields = fh.read().rsplit(")", 1)[1].split()
-                if int(fields[1]) == pid:
-                    out.add(int(entry))
-            except OSError:
-                continue
-    return out
-
-
 def test_serve_restarts_a_dead_worker_and_the_client_commands_work(tmp_path):
     url = f"sqlite:///{tmp_path / 'runs.sqlite'}"
     with served(url, 1, tmp_path, lease_seconds=5) as (base, server):
 
-        def worker_children():  # the spawned worker processes (not multiprocessing's resource tracker)
-            kids = set()
-            for k in _children(server.pid):
-                with open(f"/proc/{k}/cmdline", "rb") as fh:
-                    if fh.read().startswith(b"smg worker"):
-                        kids.add(k)
-            return kids
+        def workers():
+            return set(worker_children(server.pid))
 
-        first = wait_until(worker_children, 30, what="a worker process")
+        first = wait_until(workers, 30, what="a worker process")
         os.kill(next(iter(first)), signal.SIGKILL)
-        wait_until(lambda: worker_children() and not (worker_children() & first), 30, what="a restarted worker")
+        wait_until(lambda: workers() and not (workers() & first), 30, what="a restarted worker")
         spec = tmp_path / "spec.json"
         spec.write_text(json.dumps({"preset": "thesis", "algorithm": {"population": 8, "generations": 3, "seed": 1}}))
         out = subprocess.run([*_cli(), "submit", str(spec), "--server", base, "--json"], capture_output=True,
@@ -174,7 +155,7 @@ def test_serve_restarts_a_dead_worker_and_the_client_commands_work(tmp_path):
         assert csv_text.startswith("l0,") and len(csv_text.splitlines()) >= 2
         bad = subprocess.run([*_cli(), "status", "no-such-run", "--server", base], capture_output=True, text=True)
         assert bad.returncode == 2 and "404" in bad.stderr
-        kids = worker_children()
+        kids = workers()
     # stopping the server stops its workers too (between two generations)
     wait_until(lambda: not any(os.path.exists(f"/proc/{k}") for k in kids), 30, what="the workers to exit")
 
