@@ -101,6 +101,13 @@ def _delta_frequencies(batch, cycle=None):
     return delta_frequencies(batch, cycle=cycle, n=1)
 
 
+def _robot_frequencies(batch, cycle=None):
+    """The lowest natural frequency only (the compiled n-lowest path of the generic robots)."""
+    from model.robot import robot_frequencies
+
+    return robot_frequencies(batch, cycle=cycle, n=1)
+
+
 def _compiled(designs, cache: dict):
     if "compiled" not in cache:
         from model.robot import compile_robot
@@ -232,10 +239,10 @@ def population_quantities(designs, wanted, samples: int, cycle_reachable: bool,
         cache["delta_batch"] = batch
         stiffness_of, frequencies_of = _delta_stiffness, _delta_frequencies
     elif family is RobotDescription:  # compiled once for every analysis
-        from model.robot import robot_frequencies, robot_stiffness
+        from model.robot import robot_stiffness
 
         batch = _compiled(designs, cache)
-        stiffness_of, frequencies_of = robot_stiffness, robot_frequencies
+        stiffness_of, frequencies_of = robot_stiffness, _robot_frequencies
     else:
         batch, stiffness_of, frequencies_of = designs, stiffness, frequencies
     pose = stiffness_of(batch)

@@ -110,6 +110,34 @@ def test_elastodynamic_kernels_are_the_numpy_engine(monkeypatch, case):
     assert np.max(np.abs(fast.frequencies_hz[fin] / ref.frequencies_hz[fin] - 1)) < 1e-9
 
 
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_the_lowest_frequencies_are_the_first_of_the_full_spectrum(monkeypatch, case):
+    """robot_frequencies(n=…) by the compiled pencil solver = the first n of the NumPy reference's
+    full spectrum (1e-9), the same masks and reasons at unreachable poses; on the NumPy path the
+    first n exactly; n out of range refused."""
+    designs, poses = CASES[case](np.random.default_rng(9))
+    robot = compile_robot(designs)
+    p = np.broadcast_to(poses, (len(designs),) + poses.shape)
+    monkeypatch.setenv("SMG_KERNELS", "numpy")
+    full = robot_frequencies(robot, p)
+    assert (~full.ok).any() and full.ok.any()
+    size = full.frequencies_hz.shape[-1]
+    for n in (1, 6, size):
+        fast, ref = both_paths(monkeypatch, lambda n=n: robot_frequencies(robot, p, n=n))
+        assert np.array_equal(ref.frequencies_hz, full.frequencies_hz[..., :n], equal_nan=True)
+        assert fast.frequencies_hz.shape == full.frequencies_hz.shape[:-1] + (n,)
+        assert np.array_equal(fast.ok, full.ok) and (fast.reason == full.reason).all()
+        assert fast.coordinates == full.coordinates
+        want = full.frequencies_hz[..., :n]
+        assert np.array_equal(np.isnan(fast.frequencies_hz), np.isnan(want))
+        assert np.array_equal(np.isinf(fast.frequencies_hz), np.isinf(want))
+        fin = np.isfinite(want)
+        assert np.max(np.abs(fast.frequencies_hz[fin] / want[fin] - 1)) < 1e-9
+    for bad in (0, size + 1):
+        with pytest.raises(ValueError, match="n: "):
+            robot_frequencies(robot, p, n=bad)
+
+
 def test_a_mechanism_is_the_same_mechanism_in_both():
     """The Delta with its first upper arm removed: NaN in both, the same items."""
     robot = compile_robot(as_description(delta_preset()))

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..cycle import sampled_profile
 from ..inertia import squared_frequencies
+from ..kernels import kernels_enabled
 from ..stiffness_indices import CartesianStiffnessResult, stiffness_indices
 from ..structure import UNHELD_REASON, describe_mechanism, frequencies_from_eigenvalues, unheld
 from .compiled import CompiledRobot, compile_robot
@@ -132,19 +133,51 @@ class RobotFrequencyResult:
     reason: np.ndarray
 
 
-def robot_frequencies(robot, poses=None, *, cycle: int | None = None, lumped: bool = False) -> RobotFrequencyResult:
-    """Natural frequencies ``K v = ω² M v`` (Hz) at poses; massless members (or half of each
-    member's mass lumped at each end with `lumped`)."""
+def robot_frequencies(robot, poses=None, *, cycle: int | None = None, lumped: bool = False,
+                      n: int | None = None) -> RobotFrequencyResult:
+    """Natural frequencies ``K v = ω² M v`` (4.12) (Hz) at poses; massless members (or half of each
+    member's mass lumped at each end with `lumped`).
+
+    n: only the n lowest (n_designs, n_poses, n), between 1 and the number of coordinates that carry
+    inertia; by the compiled pencil solver (:func:`model.kernels.modal.pencil_lowest_batch`: the
+    reciprocal pencil ``M v = μ K v`` as :func:`model.inertia.squared_frequencies`, K's Cholesky
+    factor, Householder, the extreme μ alone by dqds) unless ``SMG_KERNELS=numpy``; equal to the
+    first n of the full spectrum (the NumPy reference)."""
+    if n is not None and not int(n) >= 1:
+        raise ValueError(f"n: at least 1, got {n}")
     r = as_compiled(robot)
     p = robot_poses(r, poses, cycle)
     ik = inverse_kinematics(r, p)
     st = robot_structure(r, [np.where(ik.ok[..., None], qi, 0.0) for qi in ik.q], p)
     k, m, names = st.stiffness_and_mass(lumped)
+    size = k.shape[-1]
+    if n is not None and int(n) > size:
+        raise ValueError(f"n: between 1 and {size} (the coordinates that carry inertia), got {n}")
+    width = size if n is None else int(n)
     k = np.broadcast_to(k, p.shape[:-1] + k.shape[-2:])
     m = np.broadcast_to(m, p.shape[:-1] + m.shape[-2:])
     ok = ik.ok & np.all(np.isfinite(k), axis=(-1, -2))
-    eye = np.eye(k.shape[-1])
-    lam = squared_frequencies(np.where(ok[..., None, None], k, eye), np.where(ok[..., None, None], m, eye))
+    eye = np.eye(size)
+    kk, mm = np.where(ok[..., None, None], k, eye), np.where(ok[..., None, None], m, eye)
+    if n is not None and kernels_enabled():
+        lam, solved = _lowest_compiled(kk, mm, width)
+        ok &= solved
+    else:
+        lam = squared_frequencies(kk, mm)[..., :width]
     freq = frequencies_from_eigenvalues(lam)
     reason = np.where(ik.ok, np.where(ok, "", "singular stiffness (a mechanism)"), ik.reason).astype(object)
     return RobotFrequencyResult(r.names, p, np.where(ok[..., None], freq, np.nan), names, ok, reason)
+
+
+def _lowest_compiled(k, m, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """The `width` lowest ω² of the pencils k, m (…, s, s), compiled: (lam (…, width) ascending,
+    +inf in massless directions; solved (…,): K positive definite)."""
+    from ..kernels.modal import pencil_lowest_batch
+
+    shape, size = k.shape[:-2], k.shape[-1]
+    kf = np.ascontiguousarray(k, dtype=float).reshape(-1, size, size)
+    mf = np.ascontiguousarray(m, dtype=float).reshape(-1, size, size)
+    lam = np.empty((kf.shape[0], width))
+    code = np.empty(kf.shape[0], dtype=np.int64)
+    pencil_lowest_batch(kf, mf, True, lam, code)
+    return lam.reshape(shape + (width,)), (code == 0).reshape(shape)
