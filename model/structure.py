@@ -37,7 +37,7 @@ from .inertia import rigid_body_inertia
 from .kernels import kernels_enabled
 from .screws import joint_screws
 
-__all__ = ["MemberEnd", "FlexibleMember", "RigidBody", "GroundedSpring", "Structure", "articulate",
+__all__ = ["MemberEnd", "FlexibleMember", "RigidBody", "GroundedSpring", "Structure", "articulate", "articulated",
            "frequencies_from_eigenvalues", "unheld", "UNHELD_REASON",
            "describe_mechanism", "GROUND", "IDLE_TOL", "beam_axes"]
 
@@ -442,6 +442,31 @@ def articulate(m: FlexibleMember) -> tuple[np.ndarray, np.ndarray]:
     out = k - kb @ b_pinv @ np.swapaxes(kb, -1, -2)
     out = 0.5 * (out + np.swapaxes(out, -1, -2))
     return out, np.sum(~live, axis=-1)
+
+
+def articulated(m: FlexibleMember, shape: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`articulate` over the items of `shape`, flattened: (k (B, 12, 12), idle (B,)),
+    B = prod(shape).  By the compiled kernels (:func:`model.kernels.condensation.articulated_beam`
+    for a member given by its geometry, else :func:`~model.kernels.condensation.articulated`) unless
+    ``SMG_KERNELS=numpy`` (the reference: :func:`articulate`)."""
+    nb = int(np.prod(shape, dtype=int))
+    if not kernels_enabled():
+        k, idle = articulate(m)
+        return (np.broadcast_to(k, shape + (12, 12)).reshape(nb, 12, 12),
+                np.broadcast_to(idle, shape).reshape(nb))
+    from .kernels.condensation import articulated as articulated_k
+    from .kernels.condensation import articulated_beam, flat
+
+    s_i, s_j = m.end_i.screws(), m.end_j.screws()
+    s_i, s_j = flat(s_i, shape, s_i.shape[-2:]), flat(s_j, shape, s_j.shape[-2:])
+    out = np.empty((nb, 12, 12))
+    idle = np.empty(nb, dtype=np.int64)
+    if m.k is None:
+        geo = [flat(v, shape, (3,)) for v in m.beam[:3]] + [flat(v, shape, ()) for v in m.beam[3:]]
+        articulated_beam(*geo, s_i, s_j, IDLE_TOL, out, idle)
+    else:
+        articulated_k(flat(m.k, shape, (12, 12)), s_i, s_j, IDLE_TOL, out, idle)
+    return out, idle
 
 
 def describe_mechanism(h: np.ndarray, keep: np.ndarray, names: list[str], sizes: list[int]) -> str:

@@ -122,3 +122,58 @@ def test_the_deltas_fast_path_is_its_generic_structure():
         k_fast, bad = delta_cartesian_stiffness(b, p, theta)
         k_structure, _ = delta_structure(b, p, theta).cartesian_stiffness(PLATFORM)
         assert not bad.any() and np.max(np.abs(k_fast - k_structure)) < 1e-12 * np.max(np.abs(k_structure))
+
+
+def test_the_compiled_articulation_is_the_reference(monkeypatch):
+    """`articulated` (the compiled elimination, what the stresses use) against `articulate` (the
+    reference's eigen-decomposition) on random members given by their 12×12 and by their geometry,
+    between every pair of end kinds (idle spins and hinges included), batched: the same 12×12s
+    (1e-12 of their largest entry) and the same idle counts; NaN spreads; on the NumPy path the
+    reference itself."""
+    from model.structure import articulated
+
+    rng = np.random.default_rng(4)
+    shape = (3, 5)
+    a = rng.uniform(-0.5, 0.5, shape + (3,))
+    b = a + rng.uniform(0.2, 0.8, shape + (3,)) * rng.choice([-1.0, 1.0], shape + (3,))
+    hint = rng.normal(size=shape + (3,))
+    ea, gj = rng.uniform(1e5, 1e7, shape), rng.uniform(10.0, 500.0, shape)
+    ei_p, ei_n = rng.uniform(50.0, 500.0, shape), rng.uniform(50.0, 500.0, shape)
+    axis = rng.normal(size=shape + (3,))
+    axis /= np.linalg.norm(axis, axis=-1, keepdims=True)
+    other = np.cross(axis, rng.normal(size=shape + (3,)))
+    other /= np.linalg.norm(other, axis=-1, keepdims=True)
+    kinds = [("rigid", None, None), ("S", None, None), ("R", axis, None), ("U", axis, other),
+             ("S", axis, other), ("P", axis, None)]
+    seen_idle = set()
+    for ki, (kind_i, ax_i, ax2_i) in enumerate(kinds):
+        for kind_j, ax_j, ax2_j in kinds[ki:]:
+            for given_k in (False, True):
+                def member(kind_i=kind_i, ax_i=ax_i, ax2_i=ax2_i, kind_j=kind_j, ax_j=ax_j, ax2_j=ax2_j,
+                           given_k=given_k):
+                    m = FlexibleMember("m", None, MemberEnd("one", a, kind_i, ax_i, ax2_i),
+                                       MemberEnd("two", b, kind_j, ax_j, ax2_j), beam=(a, b, hint, ea, gj, ei_p, ei_n))
+                    if given_k:
+                        m.stiffness()  # the 12×12 built and kept: the kernel for a given k
+                    return m
+                monkeypatch.setenv("SMG_KERNELS", "numba")
+                fresh = member()
+                k_fast, idle_fast = articulated(fresh, shape)
+                assert (fresh.k is None) != given_k  # a beam's 12×12 built in the kernel, not kept
+                monkeypatch.setenv("SMG_KERNELS", "numpy")
+                k_ref, idle_ref = articulate(member())
+                k_np, idle_np = articulated(member(), shape)
+                monkeypatch.setenv("SMG_KERNELS", "numba")
+                label = (kind_i, kind_j, given_k)
+                assert k_fast.shape == (15, 12, 12) and idle_fast.shape == (15,), label
+                assert np.array_equal(k_np, k_ref.reshape(15, 12, 12)), label
+                assert np.array_equal(idle_np, idle_ref.reshape(15)), label
+                top = np.max(np.abs(k_ref))
+                assert np.max(np.abs(k_fast - k_ref.reshape(15, 12, 12))) < 1e-12 * top, label
+                assert np.array_equal(idle_fast, idle_ref.reshape(15)), label
+                seen_idle |= set(idle_ref.ravel().tolist())
+    assert {0, 1} <= seen_idle  # balls at both ends: the spin idle; a clamp: none
+    bad = (a, b, hint, np.where(np.arange(15).reshape(shape) == 7, np.nan, ea), gj, ei_p, ei_n)
+    member = FlexibleMember("m", None, MemberEnd("one", a, "S"), MemberEnd("two", b, "S"), beam=bad)
+    k_fast, _ = articulated(member, shape)
+    assert np.isnan(k_fast[7]).any() and np.isfinite(np.delete(k_fast, 7, axis=0)).all()

@@ -9,6 +9,8 @@ same algorithm as its NumPy reference in :mod:`model.structure` and :mod:`model.
 * :func:`add_beam`: the same for an Euler–Bernoulli member given by its geometry (end points,
   section axis, EA, GJ, EI), its 12×12 in F0 (3.12)–(3.14) written by blocks into the kernel's
   work array (never stored per item);
+* :func:`articulated`, :func:`articulated_beam`: the articulated 12×12s alone (what a member carries of
+  its end plates' displacements: the stresses);
 * :func:`lock_freedoms`: the locked freedoms decoupled with a unit diagonal
   (:meth:`model.assembly.Assembly.apply_locks`);
 * :func:`schur_spd`: the Schur complement ``K_kk − K_kc K_cc⁻¹ K_ck`` (3.26) by elimination
@@ -39,7 +41,7 @@ from ._jit import jit
 #: reference counting per call, per item)
 _inline = numba.njit(inline="always")
 
-__all__ = ["add_member", "add_beam", "lock_freedoms", "schur_spd"]
+__all__ = ["add_member", "add_beam", "articulated", "articulated_beam", "lock_freedoms", "schur_spd"]
 
 
 @_inline
@@ -47,8 +49,15 @@ def _articulate_add(h, hb, kk, ks, bb, kt, ot, gidx, s_i, s_j, m_i, r_i, m_j, r_
                     idle_tol, idle_out, b):
     """:func:`add_member`'s work on item b of the inputs (h's item hb), its member's 12×12 in
     kk (12, 12) (overwritten); ks, bb, kt, ot, gidx its scratch and the coordinates' indices."""
+    _articulate(kk, ks, bb, s_i, s_j, ni, nj, idle_tol, idle_out, b)
+    _refer_add(h, hb, kk, kt, ot, gidx, m_i, r_i, m_j, r_j, ci, cj, eye_i, eye_j, b)
+
+
+@_inline
+def _articulate(kk, ks, bb, s_i, s_j, ni, nj, idle_tol, idle_out, b):
+    """kk (12, 12) ← the member's 12×12 with item b's end freedoms s_i, s_j condensed within it
+    (idle ones left out; their count into idle_out[b]), symmetric; ks, bb scratch."""
     nb = ni + nj
-    c = ci + cj
     live = 0
     if nb:
         # (K S)ᵀ, S = diag(S_i, S_j); the sums' index outermost, so that the twelve
@@ -134,6 +143,13 @@ def _articulate_add(h, hb, kk, ks, bb, kt, ot, gidx, s_i, s_j, m_i, r_i, m_j, r_
             for u in range(t):
                 kk[t, u] = kk[u, t]
     idle_out[b] = nb - live
+
+
+@_inline
+def _refer_add(h, hb, kk, kt, ot, gidx, m_i, r_i, m_j, r_j, ci, cj, eye_i, eye_j, b):
+    """The articulated 12×12 kk (destroyed) referred to the coordinates (``Tᵀ K T``, T_e = W(r_e) M_e)
+    and added to h's item hb; kt, ot scratch, gidx the coordinates' indices."""
+    c = ci + cj
     # K̃ = Wᵀ K W, W = diag(W(r_i), W(r_j)): the θ columns, then the θ rows, += r × the δ ones
     for e in range(2):
         if e == 0:
@@ -347,6 +363,45 @@ def add_beam(h, lo, pa, pb, hint, ea, gj, ei_y, ei_z, s_i, s_j, m_i, r_i, idx_i,
                    hint[b, 0], hint[b, 1], hint[b, 2], ea[b], gj[b], ei_y[b], ei_z[b])
         _articulate_add(h, hb, kk, ks, bb, kt, ot, gidx, s_i, s_j, m_i, r_i, m_j, r_j, ni, nj, ci, cj, eye_i, eye_j,
                         idle_tol, idle_out, b)
+
+
+@jit
+def articulated(k, s_i, s_j, idle_tol, out, idle_out):
+    """Members' 12×12s articulated as :func:`model.structure.articulate` (the end joints' freedoms
+    condensed within each, idle ones left out), by :func:`add_member`'s elimination: k (B, 12, 12)
+    in F0, s_i (B, 6, ni), s_j (B, 6, nj) the freedoms' screws at the end points; out (B, 12, 12)
+    (N/m, N, N·m), idle_out (B,) the idle freedoms' count."""
+    ni = s_i.shape[2]
+    nj = s_j.shape[2]
+    kk = np.empty((12, 12))
+    ks = np.empty((max(ni + nj, 1), 12))
+    bb = np.empty((max(ni + nj, 1), max(ni + nj, 1)))
+    for b in range(k.shape[0]):
+        for r in range(12):
+            for q in range(12):
+                kk[r, q] = k[b, r, q]
+        _articulate(kk, ks, bb, s_i, s_j, ni, nj, idle_tol, idle_out, b)
+        for r in range(12):
+            for q in range(12):
+                out[b, r, q] = kk[r, q]
+
+
+@jit
+def articulated_beam(pa, pb, hint, ea, gj, ei_y, ei_z, s_i, s_j, idle_tol, out, idle_out):
+    """:func:`articulated` for Euler–Bernoulli members built in the kernel (:func:`_beam_into`) from
+    their geometry, as :func:`add_beam`'s (B items): out (B, 12, 12), idle_out (B,)."""
+    ni = s_i.shape[2]
+    nj = s_j.shape[2]
+    kk = np.empty((12, 12))
+    ks = np.empty((max(ni + nj, 1), 12))
+    bb = np.empty((max(ni + nj, 1), max(ni + nj, 1)))
+    for b in range(pa.shape[0]):
+        _beam_into(kk, pa[b, 0], pa[b, 1], pa[b, 2], pb[b, 0], pb[b, 1], pb[b, 2],
+                   hint[b, 0], hint[b, 1], hint[b, 2], ea[b], gj[b], ei_y[b], ei_z[b])
+        _articulate(kk, ks, bb, s_i, s_j, ni, nj, idle_tol, idle_out, b)
+        for r in range(12):
+            for q in range(12):
+                out[b, r, q] = kk[r, q]
 
 
 @jit

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..kernels.condensation import plate_map
 from ..members.stress import stress_factors
-from ..structure import GROUND, articulate
+from ..structure import GROUND, articulated
 from .analysis import as_compiled
 from .description import MemberJoint, PairJoint
 from .dynamics import GRAVITY, robot_inverse_dynamics
@@ -123,8 +123,7 @@ def robot_member_stresses(robot, poses, dposes, ddposes, gravity: bool = True) -
     u = _solve(h, load)
     names, ratio, sigma, axial = [], [], [], []
     for mi, m in enumerate(st.members):
-        k_art, _ = articulate(m)
-        k_art = np.broadcast_to(k_art, shape + (12, 12)).reshape(nb, 12, 12)
+        k_art, _ = articulated(m, shape)
         ends = []
         for e in (m.end_i, m.end_j):
             t, idx = plate_map(bodies[e.body].map_at(e.point), off, sizes, shape)
