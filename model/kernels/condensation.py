@@ -8,7 +8,8 @@ same algorithm as its NumPy reference in :mod:`model.structure` and :mod:`model.
   body) and the SAD transfer W to the plate, applied by cross products;
 * :func:`add_beam`: the same for an Euler–Bernoulli member given by its geometry (end points,
   section axis, EA, GJ, EI), its 12×12 in F0 (3.12)–(3.14) written by blocks into the kernel's
-  work array (never stored per item);
+  work array (never stored per item); a member with balls at both ends (a two-force member: a
+  Delta's bar) takes its articulated closed form, the axial spring EA/L, instead of the elimination;
 * :func:`articulated`, :func:`articulated_beam`: the articulated 12×12s alone (what a member carries of
   its end plates' displacements: the stresses);
 * :func:`lock_freedoms`: the locked freedoms decoupled with a unit diagonal
@@ -332,12 +333,65 @@ def _beam_into(kk, a0, a1, a2, b0, b1, b2, n0, n1, n2, ea, gj, ei_y, ei_z):
                 kk[q, r] = v
 
 
+@_inline
+def _ball(s, b):
+    """Whether item b's three freedom screws s (B, 6, 3) are a ball's: pure rotations about three
+    orthonormal axes through the end point (δ rows exactly zero; θ columns orthonormal to 1e-12)."""
+    for t in range(3, 6):
+        for q in range(3):
+            if s[b, t, q] != 0.0:
+                return False
+    for q in range(3):
+        for r in range(q, 3):
+            g = s[b, 0, q] * s[b, 0, r] + s[b, 1, q] * s[b, 1, r] + s[b, 2, q] * s[b, 2, r]
+            if not abs(g - (1.0 if q == r else 0.0)) <= 1e-12:
+                return False
+    return True
+
+
+@_inline
+def _two_force_into(kk, a0, a1, a2, b0, b1, b2, ea, gj, ei_y, ei_z, idle_tol):
+    """The Euler–Bernoulli member a → b with balls at both ends, articulated in closed form into kk
+    (12, 12): its end rotations free, it stores energy by its elongation alone, the rank-one axial
+    spring ``(EA/L) g gᵀ``, g = [0; −x; 0; x] (x = (b − a)/L; [θi; δi; θj; δj]).  Returns the idle
+    count by the reference's rule (:func:`model.structure.articulate`) on the β block's eigenvalues,
+    known in closed form for orthonormal ball axes: 0 (the common spin), 2GJ/L (the twist), 6EI/L
+    and 2EI/L per bending plane; idle those not above idle_tol × the largest."""
+    d0, d1, d2 = b0 - a0, b1 - a1, b2 - a2
+    L = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    x0, x1, x2 = d0 / L, d1 / L, d2 / L
+    kax = ea / L
+    for r in range(12):
+        for q in range(12):
+            kk[r, q] = 0.0
+    xv = (x0, x1, x2)
+    for i in range(3):
+        for j in range(3):
+            v = kax * xv[i] * xv[j]
+            kk[3 + i, 3 + j] = v
+            kk[9 + i, 9 + j] = v
+            kk[3 + i, 9 + j] = -v
+            kk[9 + i, 3 + j] = -v
+    lam = (2.0 * gj / L, 6.0 * ei_y / L, 2.0 * ei_y / L, 6.0 * ei_z / L, 2.0 * ei_z / L)
+    top = 0.0
+    for v in lam:
+        top = max(top, abs(v))
+    scale = top if top > 0 else 1.0
+    live = 0
+    for v in lam:
+        if v > idle_tol * scale:
+            live += 1
+    return 6 - live
+
+
 @jit
 def add_beam(h, lo, pa, pb, hint, ea, gj, ei_y, ei_z, s_i, s_j, m_i, r_i, idx_i, m_j, r_j, idx_j, idle_tol,
              idle_out):
     """:func:`add_member` of an Euler–Bernoulli member built in the kernel (:func:`_beam_into`)
     from its end points pa, pb (B, 3) (m), its section's n hint (B, 3) and ea, gj, ei_y, ei_z
-    (B,) (N, N·m²): the 12×12 never stored.  The other arguments as :func:`add_member`'s."""
+    (B,) (N, N·m²): the 12×12 never stored.  An item whose ends are both balls (:func:`_ball`)
+    takes the articulated closed form :func:`_two_force_into`.  The other arguments as
+    :func:`add_member`'s."""
     nbat = h.shape[0]
     ni = s_i.shape[2]
     nj = s_j.shape[2]
@@ -357,8 +411,14 @@ def add_beam(h, lo, pa, pb, hint, ea, gj, ei_y, ei_z, s_i, s_j, m_i, r_i, idx_i,
     bb = np.empty((max(nb, 1), max(nb, 1)))
     kt = np.empty((12, max(c, 1)))
     ot = np.empty((max(c, 1), max(c, 1)))
+    balls = ni == 3 and nj == 3
     for hb in range(nbat):
         b = lo + hb
+        if balls and _ball(s_i, b) and _ball(s_j, b):  # a two-force member: its closed form
+            idle_out[b] = _two_force_into(kk, pa[b, 0], pa[b, 1], pa[b, 2], pb[b, 0], pb[b, 1], pb[b, 2],
+                                          ea[b], gj[b], ei_y[b], ei_z[b], idle_tol)
+            _refer_add(h, hb, kk, kt, ot, gidx, m_i, r_i, m_j, r_j, ci, cj, eye_i, eye_j, b)
+            continue
         _beam_into(kk, pa[b, 0], pa[b, 1], pa[b, 2], pb[b, 0], pb[b, 1], pb[b, 2],
                    hint[b, 0], hint[b, 1], hint[b, 2], ea[b], gj[b], ei_y[b], ei_z[b])
         _articulate_add(h, hb, kk, ks, bb, kt, ot, gidx, s_i, s_j, m_i, r_i, m_j, r_j, ni, nj, ci, cj, eye_i, eye_j,
@@ -395,10 +455,15 @@ def articulated_beam(pa, pb, hint, ea, gj, ei_y, ei_z, s_i, s_j, idle_tol, out, 
     kk = np.empty((12, 12))
     ks = np.empty((max(ni + nj, 1), 12))
     bb = np.empty((max(ni + nj, 1), max(ni + nj, 1)))
+    balls = ni == 3 and nj == 3
     for b in range(pa.shape[0]):
-        _beam_into(kk, pa[b, 0], pa[b, 1], pa[b, 2], pb[b, 0], pb[b, 1], pb[b, 2],
-                   hint[b, 0], hint[b, 1], hint[b, 2], ea[b], gj[b], ei_y[b], ei_z[b])
-        _articulate(kk, ks, bb, s_i, s_j, ni, nj, idle_tol, idle_out, b)
+        if balls and _ball(s_i, b) and _ball(s_j, b):  # a two-force member: its closed form
+            idle_out[b] = _two_force_into(kk, pa[b, 0], pa[b, 1], pa[b, 2], pb[b, 0], pb[b, 1], pb[b, 2],
+                                          ea[b], gj[b], ei_y[b], ei_z[b], idle_tol)
+        else:
+            _beam_into(kk, pa[b, 0], pa[b, 1], pa[b, 2], pb[b, 0], pb[b, 1], pb[b, 2],
+                       hint[b, 0], hint[b, 1], hint[b, 2], ea[b], gj[b], ei_y[b], ei_z[b])
+            _articulate(kk, ks, bb, s_i, s_j, ni, nj, idle_tol, idle_out, b)
         for r in range(12):
             for q in range(12):
                 out[b, r, q] = kk[r, q]
