@@ -162,15 +162,20 @@ def _robot_pose(text: str, design) -> tuple[float, ...]:
 
 
 def _negative_values_joined(argv: list[str]) -> list[str]:
-    """`--pose -0.05,0,0.8` as `--pose=-0.05,0,0.8`: argparse would read the value as an option."""
+    """`--pose -0.05,0,0.8` as `--pose=-0.05,0,0.8`, and a layup that starts with a negative angle
+    (`smg laminate -45,45`) given a leading space: argparse would read either as an option."""
     out: list[str] = []
+    laminate = bool(argv) and argv[0] == "laminate"
     i = 0
     while i < len(argv):
         a = argv[i]
+        negative = len(a) > 1 and a[0] == "-" and a[1] in "0123456789."
         if a == "--pose" and i + 1 < len(argv) and argv[i + 1][:1] == "-" and argv[i + 1][1:2] in "0123456789.":
             out.append(f"--pose={argv[i + 1]}")
             i += 2
             continue
+        if laminate and negative and (i == 0 or not argv[i - 1].startswith("--material")):
+            a = " " + a  # the layup (cmd_laminate strips it)
         out.append(a)
         i += 1
     return out
@@ -278,7 +283,7 @@ def cmd_laminate(args) -> int:
     try:
         angles = [float(a) for a in text.split(",")]
     except ValueError:
-        raise CliError(f"layup: expected comma-separated ply angles in degrees, got {args.layup!r}") from None
+        raise CliError(f"layup: expected comma-separated ply angles in degrees, got {text!r}") from None
     for i, a in enumerate(angles):
         if not (math.isfinite(a) and -90.0 <= a <= 90.0):
             raise CliError(f"layup.{i}: ply angle {a:g}° out of range [-90, 90]")

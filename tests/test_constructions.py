@@ -80,10 +80,21 @@ def test_laminate_cli_json(capsys):
     assert out["symmetric"] and out["balanced"]
 
 
+@pytest.mark.parametrize("argv", [["laminate", "-45,45", "--json"], ["laminate", "--json", "-45,45"],
+                                  ["laminate", "-45,45", "--material", "ltm25", "--json"]])
+def test_a_layup_that_starts_with_a_negative_angle(argv, capsys):
+    """`smg laminate -45,45`: the layup, not an unknown option (a ±45 pair: balanced, A16 = 0)."""
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    lam = laminate(np.array([-45.0, 45.0]), PlyArrays(*map(np.asarray, (130e9, 10e9, 2.14e9, 0.3, 1547.0, 0.00017))))
+    assert out["layup"] == [-45.0, 45.0] and np.allclose(out["A"], lam.A) and out["balanced"]
+
+
 @pytest.mark.parametrize(
     "argv,msg",
     [(["laminate", ""], "layup: empty"), (["laminate", "0,91"], "layup.1: ply angle 91"),
-     (["laminate", "0,90", "--material", "kevlar"], "unknown ply material 'kevlar'")],
+     (["laminate", "0,90", "--material", "kevlar"], "unknown ply material 'kevlar'"),
+     (["laminate", "-45,x"], "layup: expected comma-separated ply angles in degrees, got '-45,x'")],
 )
 def test_laminate_cli_bad_input(argv, msg, capsys):
     assert main(argv) == 2
