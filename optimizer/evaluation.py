@@ -95,8 +95,17 @@ class Context:
     def build(cls, spec: RunSpec, space: DesignSpace) -> Context:
         from model import DesignBatch
 
-        ref = raw_values(spec, DesignBatch.from_designs(space.base))
-        return cls(spec, space, {k: (float(v[0]) if isinstance(v, np.ndarray) else v) for k, v in ref.items()})
+        raw = raw_values(spec, DesignBatch.from_designs(space.base))
+        ref = {k: (float(v[0]) if isinstance(v, np.ndarray) else v) for k, v in raw.items()}
+        if not ref["pose_ok"]:
+            raise ValueError("base_design: the base design's reference pose cannot be evaluated "
+                             "(out of reach or a mechanism); the objectives are normalised by it")
+        for o in spec.objectives:
+            v = ref[reference_key(o)]
+            if not np.isfinite(v) or v == 0:
+                raise ValueError(f"objectives: the base design's {reference_key(o)} is {v:g}; an objective is "
+                                 "normalised by the base design's value, which must be finite and non-zero")
+        return cls(spec, space, ref)
 
     def v_min(self) -> float:
         c = self.spec.constraints

@@ -94,14 +94,17 @@ SMGProblem = DesignProblem
 
 def check_runnable(spec: RunSpec) -> None:
     """What only evaluating the base design tells, checked before a run is queued (ValueError
-    naming the field): a space by variables whose base design cannot be evaluated, an objective
-    whose base value cannot normalise, a stress without a material's allowable."""
+    naming the field): a base design that cannot be evaluated, an objective whose base value
+    cannot normalise, a stress without a material's allowable."""
     if spec.by_variables:
         from .quantities import check_stress_allowables
 
         space = NamedDesignSpace(spec.design_space, base_design_of(spec))
         check_stress_allowables(spec, space.base)
         RobotContext.build(spec, space)
+    else:
+        Context.build(spec, DesignSpace(spec.design_space, preset() if spec.base_design == "reference"
+                                        else spec.base_design))
 
 
 def _front_indices(F: np.ndarray, G: np.ndarray) -> np.ndarray:
@@ -209,10 +212,14 @@ class OptimizationRun:
         return not self.algorithm.has_next()
 
     def step(self) -> dict:
-        """One generation: ask, evaluate (the whole population in one call), tell, record."""
+        """One generation: ask, evaluate (the whole population in one call), tell, record.  Where
+        pymoo's mating finds no design that is not already in the population (a discrete space
+        exhausted), it asks for none and ends the run (as its own `Algorithm.next`): the
+        population is told as it is and this is the last generation."""
         t0 = time.perf_counter()
         pop = self.algorithm.ask()
-        self.algorithm.evaluator.eval(self.problem, pop)
+        if pop is not None:
+            self.algorithm.evaluator.eval(self.problem, pop)
         self.algorithm.tell(infills=pop)
         self.elapsed += time.perf_counter() - t0
         rec = self._record()

@@ -400,6 +400,18 @@ class RunSpec(_M):
         return self
 
     @model_validator(mode="after")
+    def _enough_designs(self):
+        if self.by_variables and all(v.bounds is None for v in self.design_space.variables):
+            count = 1
+            for v in self.design_space.variables:
+                count *= (v.integer[1] - v.integer[0] + 1) if v.integer is not None else len(v.choices)
+            if count < self.algorithm.population:
+                raise ValueError(f"design_space.variables: every variable is discrete and they make {count} "
+                                 f"designs, fewer than the population of {self.algorithm.population} (NSGA-II "
+                                 "keeps no two alike): add values or lower algorithm.population")
+        return self
+
+    @model_validator(mode="after")
     def _modes_known(self):
         if self.by_variables:
             for where, items in (("objectives", self.objectives), ("constraints.limits", self.constraints.limits)):

@@ -240,3 +240,37 @@ def test_every_objective_and_the_frequency_constraint():
     f = natural_frequencies(d, cycle=17).frequencies_hz[0, :, 0]
     assert np.isclose(r["frequency_cycle_min"], f.min(), rtol=1e-9)
     assert len(res.hypervolume_reference) == 4 and res.hypervolume_reference[3] == 2.0
+
+
+def _discrete_delta(values: int, population: int, generations: int) -> dict:
+    return {"preset": "delta", "algorithm": {"population": population, "generations": generations, "seed": 1},
+            "design_space": {"variables": [
+                {"path": "geometry.upper_arm", "choices": [0.3 + 0.01 * i for i in range(values)]}]}}
+
+
+def test_a_discrete_space_smaller_than_the_population_is_refused():
+    """Two designs cannot fill a population of four (NSGA-II keeps no two alike): refused when
+    the spec is read, naming the variables; two variables make the product of their values."""
+    with pytest.raises(ValidationError, match="design_space.variables: every variable is discrete and they make 2 "
+                                              "designs, fewer than the population of 4"):
+        resolve_spec(_discrete_delta(2, 4, 3))
+    spec = _discrete_delta(2, 4, 3)
+    spec["design_space"]["variables"].append({"path": "geometry.forearm", "choices": [0.8, 0.85]})
+    with pytest.raises(ValidationError, match="they make 4 designs"):
+        resolve_spec({**spec, "algorithm": {"population": 5, "generations": 3}})
+    spec["design_space"]["variables"][1] = {"path": "geometry.forearm", "bounds": [0.8, 0.9]}
+    assert resolve_spec(spec).algorithm.population == 4  # a continuous variable: designs without end
+
+
+def test_a_run_ends_when_its_discrete_space_is_exhausted():
+    """Five designs, a population of four, twelve generations asked: once pymoo's mating finds no
+    design that is not already in the population it asks for none and the run ends there (as
+    pymoo's own loop does; it had crashed on the empty request), no design evaluated twice and the
+    front among the five."""
+    run = OptimizationRun(resolve_spec(_discrete_delta(5, 4, 12)))
+    res = run.run()
+    assert run.done and run.generation < 12
+    assert run.history[-1]["evaluations"] == run.history[-2]["evaluations"] <= 5  # the last asked for none
+    arms = sorted(float(r["geometry.upper_arm"]) for r in res.rows())
+    assert arms and all(any(abs(a - (0.3 + 0.01 * i)) < 1e-12 for i in range(5)) for a in arms)
+    assert len(set(arms)) == len(arms)

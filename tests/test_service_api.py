@@ -172,3 +172,21 @@ def test_a_run_that_cannot_execute_fails_with_its_reason(service):
     assert work_once(store, worker_id(), 10.0) == "failed"
     info = client.get(f"/runs/{run_id}").json()
     assert info["status"] == "failed" and "matrix sections" in info["error"]
+
+
+def test_a_run_that_cannot_start_is_refused_not_queued(service):
+    """An SMG base design whose reference pose is out of reach (its objectives could not be
+    normalised), and a discrete space too small for the population: 422 naming the field, and
+    nothing queued (these had been accepted, then failed in the worker after storing a front)."""
+    client, _ = service
+    ref = json.loads(open(__file__.replace("tests/test_service_api.py", "model/data/reference-design.json")).read())
+    ref["reference_pose"]["x"] = 10.0
+    r = client.post("/runs", json=dict(TINY, base_design=ref))
+    assert r.status_code == 422, r.text
+    assert r.json()["error"]["message"].startswith("base_design: the base design's reference pose cannot be evaluated")
+    small = {"preset": "delta", "algorithm": {"population": 4, "generations": 2, "seed": 1},
+             "design_space": {"variables": [{"path": "geometry.upper_arm", "choices": [0.3, 0.35]}]}}
+    r = client.post("/runs", json=small)
+    assert r.status_code == 422 and "they make 2 designs, fewer than the population of 4" in r.text
+    assert client.get("/runs").json()["total"] == 0
+    assert client.post("/runs", json=TINY).status_code == 201

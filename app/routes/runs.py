@@ -94,11 +94,10 @@ async def submit_run(run: Annotated[RunRequest, Body(description="a run spec, wh
     server's limits (evaluations, memory, time, checkpoint volume)."""
     given = run.given()
 
-    def checked():  # off the event loop: a spec by variables validates its choices and its base design
+    def checked():  # off the event loop: the spec's choices and its base design evaluated
         spec = resolve_spec(given)
         _size_check(spec, settings)
-        if spec.by_variables:
-            check_runnable(spec)
+        check_runnable(spec)
         return spec
 
     try:
