@@ -41,6 +41,8 @@ from model.cycle import cycle_times
 from model.members.laminate import PlyArrays, laminate
 from model.smg.constructions import AXES, comparison_table, construction_materials, construction_warnings
 
+from .files import json_safe
+
 #: The most samples of the test cycle `smg stiffness --cycle` evaluates (about 1.6 GB of memory).
 MAX_CYCLE_SAMPLES = 100_000
 #: The most instants `smg analyze --samples` evaluates (every analysis at every instant).
@@ -181,6 +183,11 @@ def _negative_values_joined(argv: list[str]) -> list[str]:
     return out
 
 
+def _print_json(obj) -> None:
+    """A result as JSON on stdout: NaN and infinities as null (strict JSON, never `NaN`)."""
+    print(json.dumps(json_safe(obj), indent=1, allow_nan=False))
+
+
 def _num(x) -> float | None:
     x = float(x)
     return x if math.isfinite(x) else None
@@ -254,7 +261,7 @@ def cmd_constructions(args) -> int:
     out = [{k: r[k] for k in ("name", "joint", "mass_kg", "stiffness_diagonal", "description", "warnings")}
            for r in rows]
     if args.json:
-        print(json.dumps({"constructions": out}, indent=1))
+        _print_json({"constructions": out})
         return 0
     print("Π-joint constructions: 6×6 diagonal at c2 with body 1 clamped, joint frame at the rectangle")
     print("(d along the members, q the short side, n the hinge axis; rot in N·m/rad, tr in N/m; mass of one joint)")
@@ -297,7 +304,7 @@ def cmd_laminate(args) -> int:
         "symmetric": bool(lam.symmetric), "balanced": bool(lam.balanced),
     }
     if args.json:
-        print(json.dumps(out, indent=1))
+        _print_json(out)
         return 0
     print(f"laminate [{'/'.join(f'{a:g}' for a in angles)}] of {args.material}, bottom ply first; "
           f"t = {lam.thickness * 1e3:.4g} mm, {lam.mass_per_area:.4g} kg/m²")
@@ -335,7 +342,7 @@ def cmd_frequencies(args) -> int:
                 "reason": str(res.reason[0, i]) or None,
             })
     if args.json:
-        print(json.dumps(rows[0] if len(rows) == 1 else {"results": rows}, indent=1))
+        _print_json(rows[0] if len(rows) == 1 else {"results": rows})
         return 0
     mode = "half of each member's mass lumped on its end bodies" if args.lumped else "massless members"
     print(f"design {design.name}: natural frequencies [Hz], motors locked, {mode}")
@@ -367,7 +374,7 @@ def cmd_analyze(args) -> int:
     except ValueError as e:
         raise CliError(str(e)) from None
     if args.json:
-        print(json.dumps(summary, indent=1))
+        _print_json(summary)
     elif not smg:
         print(f"design {design.name} ({design.robot}): analysis along the test cycle ({args.samples} samples) "
               f"written to {out}/")
@@ -645,8 +652,7 @@ def cmd_stiffness(args) -> int:
 
         rows = stiffness_rows(design, poses, args.cycle)
         if args.json:
-            print(json.dumps({"design": design.name, "robot": design.robot, "warnings": [], "results": rows},
-                             indent=1))
+            _print_json({"design": design.name, "robot": design.robot, "warnings": [], "results": rows})
         else:
             print(f"design {design.name} ({design.robot}): 6×6 Cartesian stiffness at the TCP (SI units)")
             print(table(rows))
@@ -657,7 +663,7 @@ def cmd_stiffness(args) -> int:
     rows = stiffness_results(design, poses, args.cycle)
     warnings = construction_warnings(design)
     if args.json:
-        print(json.dumps({"design": design.name, "warnings": warnings, "results": rows}, indent=1))
+        _print_json({"design": design.name, "warnings": warnings, "results": rows})
     else:
         for w in warnings:
             print(f"warning: {w}")

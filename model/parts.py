@@ -27,20 +27,28 @@ class _Model(BaseModel):
     model_config = _STRICT
 
 
-PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNegFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+# numbers are numbers: `true` or "0.6" is refused, not read as 1.0 or 0.6 (strict; an integer is a number)
+PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False, strict=True)]
+NonNegFloat = Annotated[float, Field(ge=0, allow_inf_nan=False, strict=True)]
+FiniteFloat = Annotated[float, Field(allow_inf_nan=False, strict=True)]
+#: an elastic modulus (Pa), from soft elastomers (~1e6) to beyond diamond (~1.2e12): a value outside
+#: is a unit slip (GPa, psi) or a stand-in for rigidity, which the mechanics cannot take (it is not
+#: resolved against the structure's other stiffnesses in double precision)
+Modulus = Annotated[float, Field(ge=1e5, le=1e13, allow_inf_nan=False, strict=True)]
+#: a density (kg/m³), from aerogels to beyond osmium
+Density = Annotated[float, Field(ge=1.0, le=1e5, allow_inf_nan=False, strict=True)]
 
 
 class IsotropicMaterial(_Model):
-    """An isotropic material: moduli E, G (Pa), density rho (kg/m³); for member stresses its
-    `yield_strength` or an `allowable_stress` (Pa; the allowable is used when both are given)."""
+    """An isotropic material: moduli E, G (Pa, 1e5 to 1e13), density rho (kg/m³, 1 to 1e5); for
+    member stresses its `yield_strength` or an `allowable_stress` (Pa; the allowable is used when
+    both are given)."""
 
     kind: Literal["isotropic"]
     description: str | None = None
-    E: PositiveFloat
-    G: PositiveFloat
-    rho: PositiveFloat
+    E: Modulus
+    G: Modulus
+    rho: Density
     yield_strength: PositiveFloat | None = None
     allowable_stress: PositiveFloat | None = None
 
@@ -50,11 +58,11 @@ class PlyMaterial(_Model):
 
     kind: Literal["ply"]
     description: str | None = None
-    E1: PositiveFloat
-    E2: PositiveFloat
-    G12: PositiveFloat
-    nu12: Annotated[float, Field(gt=-1, lt=1, allow_inf_nan=False)]
-    rho: PositiveFloat
+    E1: Modulus
+    E2: Modulus
+    G12: Modulus
+    nu12: Annotated[float, Field(gt=-1, lt=1, allow_inf_nan=False, strict=True)]
+    rho: Density
     t: PositiveFloat
     #: for member stresses: the allowable membrane stress along a member of this ply's laminates (Pa)
     allowable_stress: PositiveFloat | None = None
@@ -86,7 +94,7 @@ class RectTubeSection(_Model):
         return self
 
 
-PlyAngle = Annotated[float, Field(ge=-90, le=90, allow_inf_nan=False)]
+PlyAngle = Annotated[float, Field(ge=-90, le=90, allow_inf_nan=False, strict=True)]
 Layup = Annotated[list[PlyAngle], Field(min_length=1)]
 
 

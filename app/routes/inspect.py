@@ -46,7 +46,7 @@ class DrawRequest(BaseModel):
     """A design (interchange data: an SMG, a Delta with ``"robot": "delta"``, a general description
     with ``"robot": "general"``; e.g. a front row's ``design``) and optionally a pose."""
 
-    model_config = ConfigDict(extra="forbid", json_schema_extra={
+    model_config = ConfigDict(extra="forbid", strict=True, json_schema_extra={
         "examples": [{"design": {"robot": "delta", "name": "delta"}, "pose": [0.0, 0.0, 0.75]}]})
 
     design: dict[str, Any] = Field(description="the design's interchange data")
@@ -58,7 +58,8 @@ class DrawRequest(BaseModel):
 class CycleRequest(BaseModel):
     """A design (interchange data) and the samples of the test cycle to evaluate it at."""
 
-    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [{"design": {}, "samples": 51}]})
+    model_config = ConfigDict(extra="forbid", strict=True, json_schema_extra={"examples": [{"design": {},
+                                                                                           "samples": 51}]})
 
     design: dict[str, Any] = Field(description="the design's interchange data")
     samples: Annotated[int, Field(ge=2, le=MAX_CYCLE_SAMPLES)] = Field(

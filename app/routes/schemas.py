@@ -66,7 +66,7 @@ RunRequest = create_model(
 class EvaluateRequest(BaseModel):
     """One design (a design object, or a preset name) at given poses or along its cycle."""
 
-    model_config = ConfigDict(extra="forbid", json_schema_extra={
+    model_config = ConfigDict(extra="forbid", strict=True, json_schema_extra={
         "examples": [{"preset": "reference", "poses": [[0.3, 0, 0.991, 0]]}]})
 
     design: dict[str, Any] | None = Field(None, description="a design in the interchange format (an SMG, or a "

@@ -54,7 +54,7 @@ def _number_fields(cls) -> tuple[str, ...]:
     return tuple(f for f in cls.model_fields if f not in _NOT_NUMBERS)
 
 
-Value = Union[float, Annotated[str, Field(max_length=500)]]
+Value = Union[Annotated[float, Field(strict=True)], Annotated[str, Field(max_length=500)]]
 Vec3 = Annotated[list[Value], Field(min_length=3, max_length=3)]
 
 
@@ -188,7 +188,7 @@ class RobotDescription(_M):
     robot: Literal["general"]
     name: Annotated[str, Field(max_length=200)] = "robot"
     description: Annotated[str, Field(max_length=5000)] | None = None
-    parameters: dict[str, float] = Field(default_factory=dict, max_length=1000)
+    parameters: dict[str, Annotated[float, Field(strict=True)]] = Field(default_factory=dict, max_length=1000)
     materials: Annotated[dict[str, Material], Field(min_length=1)]
     sections: dict[str, Section] = Field(default_factory=dict)
     bodies: Annotated[list[BodySpec], Field(min_length=1, max_length=200)]
