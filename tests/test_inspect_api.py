@@ -16,7 +16,7 @@ from fastapi.testclient import TestClient
 from app.api import Settings, create_app
 from app.storage import open_store
 from model.robot.description import RobotDescription
-from model.robots import any_preset, as_description, frequencies, stiffness
+from model.robots import any_preset, as_description, design_from_data, frequencies, stiffness
 from optimizer import resolve_spec
 from optimizer.spec import OBJECTIVES, QUANTITY_MODES
 
@@ -152,7 +152,13 @@ def test_cycle_is_the_models_stiffness_and_lowest_frequency(service, name):
     assert np.allclose(got["kappa_t"], res.kappa_t[0], rtol=1e-9)
     assert np.allclose(got["kappa_r"], res.kappa_r[0], rtol=1e-9)
     assert np.allclose(got["frequency"], freq.frequencies_hz[0, :, 0], rtol=1e-9)
-    assert got["design"] == design.name
+    assert got["design"] == design.name and got["reason"] == [None] * 21
+    far = data(name)
+    far["reference_pose"]["x"] = 10.0  # the whole cycle out of reach: null values, each with its reason
+    got = client.post("/cycle", json={"design": far, "samples": 3}).json()
+    assert got["kappa_t"] == got["frequency"] == [None] * 3
+    want = stiffness(design_from_data(far), cycle=3).reason[0]
+    assert got["reason"] == [str(w) for w in want] and all("reach" in w for w in got["reason"])
     e = _error(client.post("/cycle", json={"design": data(name), "samples": 202}), 422)
     assert e["field"] == "samples"
     e = _error(client.post("/cycle", json={"design": data(name), "samples": 1}), 422)

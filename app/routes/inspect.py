@@ -106,7 +106,7 @@ class BaseDesign(BaseModel):
 
 class CycleResult(BaseModel):
     """Along the test cycle, per instant: κ_t (N), κ_r (N·m) and the lowest natural frequency (Hz);
-    null where the pose is out of reach."""
+    null where the instant cannot be evaluated, and then its reason."""
 
     design: str
     robot: str | None = None
@@ -114,6 +114,8 @@ class CycleResult(BaseModel):
     kappa_t: list[float | None] = Field(description="N")
     kappa_r: list[float | None] = Field(description="N·m")
     frequency: list[float | None] = Field(description="the lowest natural frequency, Hz")
+    reason: list[str | None] = Field(description="why an instant has null values (out of reach, a mechanism); null "
+                                                 "where it has them all")
 
 
 # -- helpers ----------------------------------------------------------------------------
@@ -266,8 +268,15 @@ async def cycle(req: Annotated[CycleRequest, Body()]):
         def col(values, good):
             return [float(v) if g and np.isfinite(v) else None for v, g in zip(np.asarray(values, dtype=float), good)]
 
-        return {"design": design.name, "robot": getattr(design, "robot", None),
-                "t": [float(t) for t in cycle_times(n)], "kappa_t": col(res.kappa_t[0], ok),
-                "kappa_r": col(res.kappa_r[0], ok), "frequency": col(lowest, f_ok)}
+        out = {"design": design.name, "robot": getattr(design, "robot", None),
+               "t": [float(t) for t in cycle_times(n)], "kappa_t": col(res.kappa_t[0], ok),
+               "kappa_r": col(res.kappa_r[0], ok), "frequency": col(lowest, f_ok)}
+        reasons = []
+        for i in range(n):
+            full = all(out[k][i] is not None for k in ("kappa_t", "kappa_r", "frequency"))
+            why = str(res.reason[0][i] or freq.reason[0][i] or "") if not ok[i] else str(freq.reason[0][i] or "")
+            reasons.append(None if full else (why or "a value is not finite"))
+        out["reason"] = reasons
+        return out
 
     return await anyio.to_thread.run_sync(compute)
