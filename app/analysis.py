@@ -34,6 +34,12 @@ def analyze(design: SMGDesign, samples: int = 101) -> dict:
     t = cycle_times(samples)
     stiff = evaluate_stiffness(design, cycle=samples)
     freq = natural_frequencies(design, cycle=samples)
+    bad = ~(np.asarray(stiff.ok[0], dtype=bool) & np.asarray(freq.ok[0], dtype=bool))
+    if bad.any():  # the summary's extremes are over the whole cycle
+        i = int(np.argmax(bad))
+        why = str(stiff.reason[0][i] or freq.reason[0][i] or "a value is not finite")
+        raise ValueError(f"design {design.name!r}: the cycle cannot be analysed at t = {t[i]:.4f} s "
+                         f"(sample {i + 1} of {samples}): {why}")
     cw = constraint_wrench_analysis(design, samples=samples)
     sens = stiffness_sensitivity(design, cycle=samples)
     harm = cycle_harmonics()

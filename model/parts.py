@@ -37,6 +37,9 @@ FiniteFloat = Annotated[float, Field(allow_inf_nan=False, strict=True)]
 Modulus = Annotated[float, Field(ge=1e5, le=1e13, allow_inf_nan=False, strict=True)]
 #: a density (kg/m³), from aerogels to beyond osmium
 Density = Annotated[float, Field(ge=1.0, le=1e5, allow_inf_nan=False, strict=True)]
+#: a member section's outer dimension or wall (m): at most 10 m (a larger one is a unit slip, mm
+#: for m, and leaves the structure's stiffness unresolved in double precision)
+SectionSize = Annotated[float, Field(gt=0, le=10.0, allow_inf_nan=False, strict=True)]
 
 
 class IsotropicMaterial(_Model):
@@ -73,15 +76,15 @@ Material = Annotated[Union[IsotropicMaterial, PlyMaterial], Field(discriminator=
 
 class RoundSection(_Model):
     kind: Literal["round"]
-    diameter: PositiveFloat
+    diameter: SectionSize
     material: str
 
 
 class RectTubeSection(_Model):
     kind: Literal["rect_tube"]
-    width_n: PositiveFloat
-    depth_p: PositiveFloat
-    wall: PositiveFloat
+    width_n: SectionSize
+    depth_p: SectionSize
+    wall: SectionSize
     material: str
 
     @model_validator(mode="after")
@@ -103,7 +106,7 @@ class LaminateTubeSection(_Model):
     (bottom = inner ply first), plies of the named `ply` material."""
 
     kind: Literal["laminate_tube"]
-    diameter: PositiveFloat
+    diameter: SectionSize
     layup: Layup
     material: str
 
@@ -113,8 +116,8 @@ class LaminateBoxSection(_Model):
     wall of the same `layup` (degrees from the member axis, bottom = inner ply first)."""
 
     kind: Literal["laminate_box"]
-    width_n: PositiveFloat
-    depth_p: PositiveFloat
+    width_n: SectionSize
+    depth_p: SectionSize
     layup: Layup
     material: str
 

@@ -120,3 +120,22 @@ def test_the_cli_json_is_strict_json(tmp_path, capsys):
     path.write_text(json.dumps(_with("materials.al6061.E", 1e20)))
     assert main(["frequencies", str(path)]) == 2
     assert "materials.al6061.E" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("field,value", [("distal.members.0.section.diameter", 1e10),
+                                         ("distal.members.0.section.diameter", 10.5)])
+def test_a_section_larger_than_ten_metres(field, value):
+    """(a 10¹⁰ m bar had left the stiffness unresolved: "a mechanism", and frequencies of 0 Hz)"""
+    msg = _first_error(SMGDesign, _with(field, value))
+    assert msg.startswith(field + ": Input should be less than or equal to 10"), msg
+
+
+def test_an_analysis_whose_cycle_cannot_be_evaluated_says_where_and_why(tmp_path, capsys):
+    """(`smg analyze` had answered "All-NaN slice encountered"); nothing is written."""
+    path = tmp_path / "far.json"
+    path.write_text(json.dumps(_with("reference_pose.x", 10.0)))
+    assert main(["analyze", str(path), "--out", str(tmp_path / "out"), "--samples", "8"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["error: design 'mcgill-smg-prototype': the cycle cannot be analysed at t = 0.0000 s (sample 1 "
+                   "of 8): reference pose unreachable by limb I"]
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
