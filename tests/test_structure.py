@@ -173,7 +173,10 @@ def test_the_compiled_articulation_is_the_reference(monkeypatch):
                 assert np.array_equal(idle_fast, idle_ref.reshape(15)), label
                 seen_idle |= set(idle_ref.ravel().tolist())
     assert {0, 1} <= seen_idle  # balls at both ends: the spin idle; a clamp: none
-    bad = (a, b, hint, np.where(np.arange(15).reshape(shape) == 7, np.nan, ea), gj, ei_p, ei_n)
-    member = FlexibleMember("m", None, MemberEnd("one", a, "S"), MemberEnd("two", b, "S"), beam=bad)
-    k_fast, _ = articulated(member, shape)
-    assert np.isnan(k_fast[7]).any() and np.isfinite(np.delete(k_fast, 7, axis=0)).all()
+    nan7 = np.arange(15).reshape(shape) == 7
+    for bad in ((a, b, hint, np.where(nan7, np.nan, ea), gj, ei_p, ei_n),  # NaN spreads, closed form or not
+                (a, b, hint, ea, np.where(nan7, np.nan, gj), ei_p, ei_n),
+                (a, b, hint, ea, gj, ei_p, np.where(nan7, np.inf, ei_n))):
+        member = FlexibleMember("m", None, MemberEnd("one", a, "S"), MemberEnd("two", b, "S"), beam=bad)
+        k_fast, _ = articulated(member, shape)
+        assert not np.isfinite(k_fast[7]).all() and np.isfinite(np.delete(k_fast, 7, axis=0)).all()

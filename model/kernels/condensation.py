@@ -350,6 +350,14 @@ def _ball(s, b):
 
 
 @_inline
+def _two_force(s_i, s_j, gj, ei_y, ei_z, b):
+    """Whether item b is a two-force member for :func:`_two_force_into`: balls at both ends and the
+    section's GJ, EI finite (a NaN there spreads through the elimination, as in the reference)."""
+    return (np.isfinite(gj[b]) and np.isfinite(ei_y[b]) and np.isfinite(ei_z[b]) and _ball(s_i, b)
+            and _ball(s_j, b))
+
+
+@_inline
 def _two_force_into(kk, a0, a1, a2, b0, b1, b2, ea, gj, ei_y, ei_z, idle_tol):
     """The Euler–Bernoulli member a → b with balls at both ends, articulated in closed form into kk
     (12, 12): its end rotations free, it stores energy by its elongation alone, the rank-one axial
@@ -389,7 +397,7 @@ def add_beam(h, lo, pa, pb, hint, ea, gj, ei_y, ei_z, s_i, s_j, m_i, r_i, idx_i,
              idle_out):
     """:func:`add_member` of an Euler–Bernoulli member built in the kernel (:func:`_beam_into`)
     from its end points pa, pb (B, 3) (m), its section's n hint (B, 3) and ea, gj, ei_y, ei_z
-    (B,) (N, N·m²): the 12×12 never stored.  An item whose ends are both balls (:func:`_ball`)
+    (B,) (N, N·m²): the 12×12 never stored.  An item whose ends are both balls (:func:`_two_force`)
     takes the articulated closed form :func:`_two_force_into`.  The other arguments as
     :func:`add_member`'s."""
     nbat = h.shape[0]
@@ -414,7 +422,7 @@ def add_beam(h, lo, pa, pb, hint, ea, gj, ei_y, ei_z, s_i, s_j, m_i, r_i, idx_i,
     balls = ni == 3 and nj == 3
     for hb in range(nbat):
         b = lo + hb
-        if balls and _ball(s_i, b) and _ball(s_j, b):  # a two-force member: its closed form
+        if balls and _two_force(s_i, s_j, gj, ei_y, ei_z, b):  # a two-force member: its closed form
             idle_out[b] = _two_force_into(kk, pa[b, 0], pa[b, 1], pa[b, 2], pb[b, 0], pb[b, 1], pb[b, 2],
                                           ea[b], gj[b], ei_y[b], ei_z[b], idle_tol)
             _refer_add(h, hb, kk, kt, ot, gidx, m_i, r_i, m_j, r_j, ci, cj, eye_i, eye_j, b)
@@ -457,7 +465,7 @@ def articulated_beam(pa, pb, hint, ea, gj, ei_y, ei_z, s_i, s_j, idle_tol, out, 
     bb = np.empty((max(ni + nj, 1), max(ni + nj, 1)))
     balls = ni == 3 and nj == 3
     for b in range(pa.shape[0]):
-        if balls and _ball(s_i, b) and _ball(s_j, b):  # a two-force member: its closed form
+        if balls and _two_force(s_i, s_j, gj, ei_y, ei_z, b):  # a two-force member: its closed form
             idle_out[b] = _two_force_into(kk, pa[b, 0], pa[b, 1], pa[b, 2], pb[b, 0], pb[b, 1], pb[b, 2],
                                           ea[b], gj[b], ei_y[b], ei_z[b], idle_tol)
         else:
