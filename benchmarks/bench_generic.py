@@ -1,6 +1,7 @@
 """Throughput of the generic path (any robot as a description, `model.robot`) with its compiled
-kernels (`model.kernels`): the 6×6 + indices (`robot_stiffness`) and the six lowest natural
-frequencies (`robot_frequencies`) of the Delta, the SMG and the Orthoglide written as data.
+kernels (`model.kernels`): the 6×6 + indices (`robot_stiffness`), the natural frequencies
+(`robot_frequencies`: the full spectrum, and the six lowest by the compiled pencil solver) of the
+Delta, the SMG and the Orthoglide written as data.
 
     python benchmarks/bench_generic.py [--quick] [--n N]
 
@@ -21,6 +22,7 @@ for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import dataclasses  # noqa: E402
+import functools  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
@@ -127,7 +129,9 @@ def main() -> int:
         loop_f = len(loop_poses) / timed(lambda o=one, lp=loop_poses: [robot_frequencies(o, p[None]) for p in lp],
                                          min_time)
         shapes = {"1 × n poses": (one, cycle), "n designs × 1 pose": (many, many.reference_pose[:, None, :k])}
-        for analysis, fn, base in (("6×6+indices", robot_stiffness, loop), ("frequencies", robot_frequencies, loop_f)):
+        six = functools.partial(robot_frequencies, n=6)  # the n lowest: the compiled pencil solver
+        for analysis, fn, base in (("6×6+indices", robot_stiffness, loop), ("frequencies", robot_frequencies, loop_f),
+                                   ("six lowest", six, loop_f)):
             for label, (robot, poses) in shapes.items():
                 dt = timed(lambda f=fn, r=robot, p=poses: f(r, p), min_time)
                 dt_np = numpy_reference(lambda f=fn, r=robot, p=poses: timed(lambda: f(r, p), min_time / 3, rounds=1))
