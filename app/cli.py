@@ -167,7 +167,7 @@ def _negative_values_joined(argv: list[str]) -> list[str]:
     """`--pose -0.05,0,0.8` as `--pose=-0.05,0,0.8`, and a layup that starts with a negative angle
     (`smg laminate -45,45`) given a leading space: argparse would read either as an option."""
     out: list[str] = []
-    laminate = bool(argv) and argv[0] == "laminate"
+    laminate = next((a for a in argv if not a.startswith("-")), None) == "laminate"  # the subcommand
     i = 0
     while i < len(argv):
         a = argv[i]
@@ -176,7 +176,7 @@ def _negative_values_joined(argv: list[str]) -> list[str]:
             out.append(f"--pose={argv[i + 1]}")
             i += 2
             continue
-        if laminate and negative and (i == 0 or not argv[i - 1].startswith("--material")):
+        if laminate and negative and (i == 0 or argv[i - 1] != "--material"):  # not --material's own value
             a = " " + a  # the layup (cmd_laminate strips it)
         out.append(a)
         i += 1

@@ -31,10 +31,10 @@ class _Model(BaseModel):
 PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False, strict=True)]
 NonNegFloat = Annotated[float, Field(ge=0, allow_inf_nan=False, strict=True)]
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False, strict=True)]
-#: an elastic modulus (Pa), from soft elastomers (~1e6) to beyond diamond (~1.2e12): a value outside
+#: an elastic modulus (Pa), from soft gels (~1e3) to beyond diamond (~1.2e12): a value outside
 #: is a unit slip (GPa, psi) or a stand-in for rigidity, which the mechanics cannot take (it is not
 #: resolved against the structure's other stiffnesses in double precision)
-Modulus = Annotated[float, Field(ge=1e5, le=1e13, allow_inf_nan=False, strict=True)]
+Modulus = Annotated[float, Field(ge=1e3, le=1e13, allow_inf_nan=False, strict=True)]
 #: a density (kg/m³), from aerogels to beyond osmium
 Density = Annotated[float, Field(ge=1.0, le=1e5, allow_inf_nan=False, strict=True)]
 #: a member section's outer dimension or wall (m): at most 10 m (a larger one is a unit slip, mm
@@ -43,7 +43,7 @@ SectionSize = Annotated[float, Field(gt=0, le=10.0, allow_inf_nan=False, strict=
 
 
 class IsotropicMaterial(_Model):
-    """An isotropic material: moduli E, G (Pa, 1e5 to 1e13), density rho (kg/m³, 1 to 1e5); for
+    """An isotropic material: moduli E, G (Pa, 1e3 to 1e13), density rho (kg/m³, 1 to 1e5); for
     member stresses its `yield_strength` or an `allowable_stress` (Pa; the allowable is used when
     both are given)."""
 

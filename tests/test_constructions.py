@@ -81,7 +81,9 @@ def test_laminate_cli_json(capsys):
 
 
 @pytest.mark.parametrize("argv", [["laminate", "-45,45", "--json"], ["laminate", "--json", "-45,45"],
-                                  ["laminate", "-45,45", "--material", "ltm25", "--json"]])
+                                  ["laminate", "-45,45", "--material", "ltm25", "--json"],
+                                  ["laminate", "--material=ltm25", "-45,45", "--json"],
+                                  ["laminate", "--material", "ltm25", "-45,45", "--json"]])
 def test_a_layup_that_starts_with_a_negative_angle(argv, capsys):
     """`smg laminate -45,45`: the layup, not an unknown option (a ±45 pair: balanced, A16 = 0)."""
     assert main(argv) == 0

@@ -51,7 +51,7 @@ def test_an_integer_is_a_number():
 
 @pytest.mark.parametrize("field,value,words", [
     ("materials.al6061.E", 1e20, "less than or equal to 10000000000000"),
-    ("materials.al6061.E", 1e-300, "greater than or equal to 100000"),
+    ("materials.al6061.E", 1e-300, "greater than or equal to 1000"),
     ("materials.al6061.G", 5e13, "less than or equal to 10000000000000"),
     ("materials.al6061.rho", 1e-3, "greater than or equal to 1"),
     ("materials.al6061.rho", 3e5, "less than or equal to 100000"),
@@ -63,8 +63,8 @@ def test_a_material_no_material_has(field, value, words):
 
 
 def test_the_bounds_keep_every_real_material():
-    """Rubber-like to diamond-like moduli and aerogel- to osmium-like densities validate."""
-    for e, rho in ((2e6, 1.2), (1.2e12, 22_590.0), (69e9, 2700.0)):
+    """Gel-like to diamond-like moduli and aerogel- to osmium-like densities validate."""
+    for e, rho in ((2e3, 1.2), (7e4, 1070.0), (1.2e12, 22_590.0), (69e9, 2700.0)):
         d = _with("materials.al6061.E", e, _with("materials.al6061.rho", rho))
         assert SMGDesign.model_validate(d).materials["al6061"].E == e
 

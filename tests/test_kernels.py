@@ -133,7 +133,7 @@ def test_the_lowest_frequencies_are_the_first_of_the_full_spectrum(monkeypatch, 
         assert np.array_equal(np.isinf(fast.frequencies_hz), np.isinf(want))
         fin = np.isfinite(want)
         assert np.max(np.abs(fast.frequencies_hz[fin] / want[fin] - 1)) < 1e-9
-    for bad in (0, size + 1):
+    for bad in (0, size + 1, 1.5, True):
         with pytest.raises(ValueError, match="n: "):
             robot_frequencies(robot, p, n=bad)
 

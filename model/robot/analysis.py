@@ -143,8 +143,8 @@ def robot_frequencies(robot, poses=None, *, cycle: int | None = None, lumped: bo
     reciprocal pencil ``M v = μ K v`` as :func:`model.inertia.squared_frequencies`, K's Cholesky
     factor, Householder, the extreme μ alone by dqds) unless ``SMG_KERNELS=numpy``; equal to the
     first n of the full spectrum (the NumPy reference)."""
-    if n is not None and not int(n) >= 1:
-        raise ValueError(f"n: at least 1, got {n}")
+    if n is not None and (isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1):
+        raise ValueError(f"n: a whole number of frequencies, at least 1, got {n!r}")
     r = as_compiled(robot)
     p = robot_poses(r, poses, cycle)
     ik = inverse_kinematics(r, p)
