@@ -364,7 +364,9 @@ def _two_force_into(kk, a0, a1, a2, b0, b1, b2, ea, gj, ei_y, ei_z, idle_tol):
     spring ``(EA/L) g gᵀ``, g = [0; −x; 0; x] (x = (b − a)/L; [θi; δi; θj; δj]).  Returns the idle
     count by the reference's rule (:func:`model.structure.articulate`) on the β block's eigenvalues,
     known in closed form for orthonormal ball axes: 0 (the common spin), 2GJ/L (the twist), 6EI/L
-    and 2EI/L per bending plane; idle those not above idle_tol × the largest."""
+    and 2EI/L per bending plane; idle those not above idle_tol × the largest.  Where a bending
+    mode is itself idle (EI below ~1e-10 GJ: no section of a validated material) the reference
+    leaves that mode's coupling in the 12×12, of order 12EI/L³, which the closed form drops."""
     d0, d1, d2 = b0 - a0, b1 - a1, b2 - a2
     L = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
     x0, x1, x2 = d0 / L, d1 / L, d2 / L
