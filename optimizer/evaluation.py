@@ -83,6 +83,19 @@ def raw_values(spec: RunSpec, batch) -> dict:
     return out
 
 
+def check_base_values(field: str, ref: dict, labels: list[str]) -> None:
+    """The base design's values (`ref`, with its `pose_ok`) can normalise the objectives `labels`:
+    else ValueError naming `field` (its reference pose cannot be evaluated) or the objective."""
+    if not ref["pose_ok"]:
+        raise ValueError(f"{field}: the base design's reference pose cannot be evaluated "
+                         "(out of reach or a mechanism); the objectives are normalised by it")
+    for label in labels:
+        v = ref[label]
+        if not np.isfinite(v) or v == 0:
+            raise ValueError(f"objectives: the base design's {label} is {v:g}; an objective is "
+                             "normalised by the base design's value, which must be finite and non-zero")
+
+
 @dataclass
 class Context:
     """What every chunk needs: the spec, the design space, the base design's values."""
@@ -97,14 +110,7 @@ class Context:
 
         raw = raw_values(spec, DesignBatch.from_designs(space.base))
         ref = {k: (float(v[0]) if isinstance(v, np.ndarray) else v) for k, v in raw.items()}
-        if not ref["pose_ok"]:
-            raise ValueError("base_design: the base design's reference pose cannot be evaluated "
-                             "(out of reach or a mechanism); the objectives are normalised by it")
-        for o in spec.objectives:
-            v = ref[reference_key(o)]
-            if not np.isfinite(v) or v == 0:
-                raise ValueError(f"objectives: the base design's {reference_key(o)} is {v:g}; an objective is "
-                                 "normalised by the base design's value, which must be finite and non-zero")
+        check_base_values("base_design", ref, [reference_key(o) for o in spec.objectives])
         return cls(spec, space, ref)
 
     def v_min(self) -> float:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .evaluation import Evaluation
+from .evaluation import Evaluation, check_base_values
 from .named_space import NamedDesignSpace
 from .quantities import population_quantities, quantity_label
 from .spec import OBJECTIVES, ObjectiveSpec, RunSpec
@@ -75,15 +75,8 @@ class RobotContext:
     def build(cls, spec: RunSpec, space: NamedDesignSpace) -> RobotContext:
         raw = population_quantities([space.base], _wanted(spec), spec.evaluation.samples,
                                     spec.constraints.cycle_reachable, spec.constraints.required_workspace)
-        if not raw["pose_ok"][0]:
-            raise ValueError("robot: the base design's reference pose cannot be evaluated "
-                             "(out of reach or a mechanism); the objectives are normalised by it")
         ref = {k: float(v[0]) for k, v in raw.items()}
-        for o in spec.objectives:
-            v = ref[quantity_label(o)]
-            if not np.isfinite(v) or v == 0:
-                raise ValueError(f"objectives: the base design's {quantity_label(o)} is {v:g}; an objective is "
-                                 "normalised by the base design's value, which must be finite and non-zero")
+        check_base_values("robot", ref, [quantity_label(o) for o in spec.objectives])
         return cls(spec, space, ref)
 
     def v_min(self) -> float:

@@ -175,8 +175,8 @@ def test_a_run_that_cannot_execute_fails_with_its_reason(service):
 
 
 def test_a_run_that_cannot_start_is_refused_not_queued(service):
-    """An SMG base design whose reference pose is out of reach (its objectives could not be
-    normalised), and a discrete space too small for the population: 422 naming the field, and
+    """An SMG base design (and a Delta's) whose reference pose is out of reach (its objectives could
+    not be normalised), and a discrete space too small for the population: 422 naming the field, and
     nothing queued (these had been accepted, then failed in the worker after storing a front)."""
     client, _ = service
     ref = json.loads(open(__file__.replace("tests/test_service_api.py", "model/data/reference-design.json")).read())
@@ -184,6 +184,13 @@ def test_a_run_that_cannot_start_is_refused_not_queued(service):
     r = client.post("/runs", json=dict(TINY, base_design=ref))
     assert r.status_code == 422, r.text
     assert r.json()["error"]["message"].startswith("base_design: the base design's reference pose cannot be evaluated")
+    from model.delta import delta_preset
+
+    far = delta_preset().model_dump(mode="json")
+    far["reference_pose"]["x"] = 10.0
+    r = client.post("/runs", json={"preset": "delta", "robot": far, "algorithm": {"population": 4, "generations": 2}})
+    assert r.status_code == 422, r.text
+    assert "reference_pose" in r.json()["error"]["message"]  # the Delta's own validation says so first
     small = {"preset": "delta", "algorithm": {"population": 4, "generations": 2, "seed": 1},
              "design_space": {"variables": [{"path": "geometry.upper_arm", "choices": [0.3, 0.35]}]}}
     r = client.post("/runs", json=small)
