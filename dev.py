@@ -47,7 +47,7 @@ def test(args: list[str]) -> int:
         return rc
     env = dict(os.environ)
     # the compiled kernels, compiled once (numba's cache) before the tests that time or wait on them
-    subprocess.call([str(bindir / "python"), "-m", "model.kernels.warm"], cwd=ROOT, env=env)
+    subprocess.call([str(bindir / "python"), "-m", "optimizer.warm"], cwd=ROOT, env=env)
     # OpenSees (a test dependency) prints "Process 0 Terminating" when the process exits,
     # after pytest's summary; drop it so that the summary stays the run's closing line.
     proc = subprocess.Popen(

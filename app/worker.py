@@ -238,9 +238,9 @@ def _warm_kernels() -> None:
     if not kernels_enabled():
         return
     try:
-        from model.kernels.warm import warm_up
+        from optimizer.warm import warm_up_runs
 
-        log.debug("kernels ready in %.1f s", warm_up())
+        log.debug("kernels ready in %.1f s", warm_up_runs())
     except Exception as e:  # a kernel that cannot compile: the runs will say so; the worker still works
         log.warning("kernels not warmed up: %s", e)
 

@@ -10,9 +10,9 @@ __all__ = ["warm_up"]
 
 def warm_up() -> float:
     """Evaluate one tiny case on every compiled path (the SMG's and the Delta's fast paths and
-    lowest frequencies, the SMG's one pass over a population, the generic path's stiffness and
-    frequencies); returns the seconds it took (a few tenths from the cache, tens of seconds when
-    compiling)."""
+    lowest frequencies, the SMG's one pass over a population, the generic path's stiffness,
+    frequencies, lowest frequency and member stresses); returns the seconds it took (a few tenths
+    from the cache, tens of seconds when compiling)."""
     from ..delta import delta_frequencies, delta_preset, delta_stiffness
     from ..robot import robot_frequencies, robot_stiffness
     from ..robots import any_preset, as_description, stiffness
@@ -33,7 +33,23 @@ def warm_up() -> float:
         desc = as_description(any_preset(name))
         robot_stiffness(desc)
         robot_frequencies(desc)
+        robot_frequencies(desc, n=1)
+    _stresses(as_description(any_preset("orthoglide-reference")))
     return time.perf_counter() - t0
+
+
+def _stresses(desc) -> None:
+    """The generic member stresses along three instants (their articulation kernels), the
+    description's materials given an allowable stress for the occasion."""
+    from ..robot import RobotDescription, compile_robot
+    from ..robot.analysis import robot_cycle_trajectory
+    from ..robot.stresses import robot_member_stresses
+
+    data = desc.model_dump(mode="json")
+    for mat in data["materials"].values():
+        mat["allowable_stress"] = 1e8
+    robot = compile_robot(RobotDescription.model_validate(data))
+    robot_member_stresses(robot, *robot_cycle_trajectory(robot, 3))
 
 
 if __name__ == "__main__":  # python -m model.kernels.warm: compile (or load) every kernel once
