@@ -9,7 +9,9 @@ which the tests compare them with (1e-9 relative):
   +inf where ``μ ≤ 1e-12 max|μ|``); the Delta takes the first where M is positive definite and the
   reduced spectrum's Gershgorin bound is within `DIRECT_SPREAD` × the least ω² (so that the least is
   known to ~1e-11: M is block-diagonal, its factor and the reduction cheap), else the second;
-* A tridiagonalised by Householder reflections; fewer than half its eigenvalues wanted: the lowest
+* A tridiagonalised by Householder reflections, four design-poses' at once (:func:`_lowest_four`:
+  :mod:`model.kernels.lanes`, one matrix per lane of a ``<4 x double>``, each lane's arithmetic that
+  of the one-matrix :func:`_householder`, bit for bit); fewer than half its eigenvalues wanted: the lowest
   (direct pencil) by Sturm counts and Laguerre's iteration at many shifts per pass
   (:func:`model.kernels.sturm.sturm_lowest`, each value certified within 1e-10 by counts on both
   sides of it); else, or should that not certify them, by dqds (:func:`_dqds_lowest`), accepted
@@ -37,6 +39,7 @@ import numpy as np
 from ._jit import jit
 from .delta import _beam_local, _rot_block, arm_frame, bar_screws, shaft_coupling
 from .delta import _ik as _delta_ik
+from .lanes import LANES4, householder4
 from .smg import _pi_joint_limb, members_identical, posture_item
 from .sturm import sort_ascending, sturm_lowest
 
@@ -515,23 +518,46 @@ def _lowest_verified(d, e, n, k, got, found, out):
 
 
 @jit
-def _lowest(k, m, n, reciprocal, spread, nlow, low, y, a, d, e, v, w, lam, nz):
-    """The lowest `nlow` ω² of ``K v = ω² M v`` (k, m (n, n)) into lam, ascending; False when the
-    factored matrix (K with `reciprocal`, else M) is not positive definite, or (direct pencil,
-    spread > 0) when the reduced spectrum's Gershgorin bound exceeds `spread` × the least ω²: the
-    least is then determined only to rounding × that ratio (the reciprocal pencil is not).  low, y,
-    a (n, n), d, e, v, w (n,), nz (n + 1, n) int64 scratch (a's rows also hold the dqds arrays).
-
-    The reduced matrix A is tridiagonalised; fewer than half its eigenvalues and no coupling of the
-    tridiagonal negligible: the lowest by :func:`model.kernels.sturm.sturm_lowest` (direct pencil, up
-    to `STURM_MAX` of them, n ≥ 12; its scratch in low and y, no longer needed), else or should it not
-    certify them by :func:`_dqds_lowest` (the reciprocal pencil's largest μ as the lowest of
-    ``c 1 − T``, c the Gershgorin bound: μ near 0 needs dqds's relative accuracy in c − μ), else (or
-    should dqds fail) all by :func:`_ql` (a split tridiagonal: dqds deflates only at its bottom block)."""
+def _factored(k, m, n, reciprocal, low, y, inv, a, nz):
+    """The reduced matrix of ``K v = ω² M v`` (k, m (n, n)) into a's lower triangle: ``L⁻¹ K L⁻ᵀ``
+    with ``M = L Lᵀ``, or with `reciprocal` ``L⁻¹ M L⁻ᵀ`` with ``K = L Lᵀ``; False when the factored
+    matrix is not positive definite.  low, y (n, n), inv (n,), nz (n + 1, n) int64 scratch."""
     if not _cholesky(k if reciprocal else m, n, low, nz):
         return False
-    _reduce(low, nz, m if reciprocal else k, n, y, v, a)
+    _reduce(low, nz, m if reciprocal else k, n, y, inv, a)
+    return True
+
+
+@jit
+def _lowest(k, m, n, reciprocal, spread, nlow, low, y, a, d, e, v, w, lam, nz):
+    """The lowest `nlow` ω² of ``K v = ω² M v`` (k, m (n, n)) into lam, ascending; False when the
+    factored matrix (K with `reciprocal`, else M) is not positive definite, or as
+    :func:`_tridiagonal_lowest`.  low, y, a (n, n), d, e, v, w (n,), nz (n + 1, n) int64 scratch:
+    :func:`_factored`, :func:`_householder`, :func:`_tridiagonal_lowest`."""
+    if not _factored(k, m, n, reciprocal, low, y, v, a, nz):
+        return False
     _householder(a, n, d, e, v, w)
+    return _tridiagonal_lowest(n, reciprocal, spread, nlow, low, y, a, d, e, v, w, lam)
+
+
+@jit
+def _tridiagonal_lowest(n, reciprocal, spread, nlow, low, y, a, d, e, v, w, lam):
+    """The lowest `nlow` ω² into lam (ascending) from the tridiagonal (d (n,), e[1:]) of the reduced
+    pencil (:func:`_factored`: of the direct pencil, eigenvalues ω²; with `reciprocal`, μ = 1/ω²);
+    False when it is not finite (a non-finite entry of the pencil spreads to it), or (direct pencil,
+    spread > 0) when its Gershgorin bound exceeds `spread` × the least ω²: the least is then
+    determined only to rounding × that ratio (the reciprocal pencil is not).  low, y, a (n, n),
+    v, w (n,) scratch (a's rows hold the dqds arrays).
+
+    Fewer than half the eigenvalues and no coupling negligible: the lowest by
+    :func:`model.kernels.sturm.sturm_lowest` (direct pencil, up to `STURM_MAX` of them, n ≥ 12; its
+    scratch in low and y), else or should it not certify them by :func:`_dqds_lowest` (the
+    reciprocal pencil's largest μ as the lowest of ``c 1 − T``, c the Gershgorin bound: μ near 0
+    needs dqds's relative accuracy in c − μ), else (or should dqds fail) all by :func:`_ql` (a split
+    tridiagonal: dqds deflates only at its bottom block)."""
+    for i in range(n):
+        if not (abs(d[i]) < np.inf and abs(e[i]) < np.inf):
+            return False
     c = 0.0
     for i in range(n):
         r = (abs(e[i]) if i > 0 else 0.0) + (abs(e[i + 1]) if i < n - 1 else 0.0)
@@ -590,27 +616,73 @@ def _lowest(k, m, n, reciprocal, spread, nlow, low, y, a, d, e, v, w, lam, nz):
 
 
 @jit
+def _scratch(n, nlow):
+    """The scratch of :func:`_lowest_four` for pencils of size n: the one-item arrays (low, y, a (n, n),
+    d, e, v, w (n,), nz (n + 1, n) int64), the lanes' (a4 (n n 4,), d4, e4, v4, w4 (n 4,), t4, s4
+    (4,), :mod:`model.kernels.lanes`), ready (4,) bool and lam4 (4, nlow)."""
+    q = LANES4
+    return (np.empty((n, n)), np.empty((n, n)), np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n),
+            np.empty(n), np.empty((n + 1, n), dtype=np.int64), np.zeros(n * n * q), np.empty(n * q),
+            np.empty(n * q), np.empty(n * q), np.empty(n * q), np.empty(q), np.empty(q),
+            np.zeros(q, dtype=np.bool_), np.empty((q, nlow)))
+
+
+@jit
+def _lowest_four(k, m, first, count, live, n, reciprocal, spread, fallback, ok, s):
+    """:func:`_lowest` for the `count` ≤ 4 pencils k[first + i], m[first + i] (i < count) with live[i]
+    (the others' ok False), their reductions tridiagonalised together
+    (:func:`model.kernels.lanes.householder4`); the lowest ω² of item i into s's lam4[i], ok[i]
+    whether found.  With `fallback`, an item whose pencil fails (its factor, or the spread test) is
+    tried again alone with the reciprocal pencil (:func:`_lowest`, spread 0).  s: :func:`_scratch`."""
+    low, y, a, d, e, v, w, nz, a4, d4, e4, v4, w4, t4, s4, ready, lam4 = s
+    q = LANES4
+    nlow = lam4.shape[1]
+    some = False
+    for i in range(q):
+        ready[i] = False
+        if i < count and live[i] and _factored(k[first + i], m[first + i], n, reciprocal, low, y, v, a, nz):
+            ready[i] = True
+            some = True
+            for r in range(n):
+                for c in range(r + 1):
+                    a4[(r * n + c) * q + i] = a[r, c]
+        else:  # an idle lane: the identity's reflectors (zero columns) keep it finite
+            for r in range(n):
+                for c in range(r + 1):
+                    a4[(r * n + c) * q + i] = 0.0
+    if some:
+        householder4(a4, n, d4, e4, v4, w4, t4, s4)
+    for i in range(count):
+        ok[i] = False
+        if not live[i]:
+            continue
+        if ready[i]:
+            for r in range(n):
+                d[r] = d4[r * q + i]
+                e[r] = e4[r * q + i]
+            ok[i] = _tridiagonal_lowest(n, reciprocal, spread, nlow, low, y, a, d, e, v, w, lam4[i])
+        if not ok[i] and fallback:
+            ok[i] = _lowest(k[first + i], m[first + i], n, True, 0.0, nlow, low, y, a, d, e, v, w, lam4[i], nz)
+
+
+@jit
 def pencil_lowest_batch(k, m, reciprocal, lam_out, code_out):
     """The lowest nlow ω² (rad²/s²) of ``K v = ω² M v`` per item: k, m (N, n, n) (K positive definite
     with `reciprocal`, else M); lam_out (N, nlow) ascending; code_out (N,) 0 ok, 2 not positive
     definite (lam NaN)."""
-    nn = k.shape[1]
+    n = k.shape[1]
     nlow = lam_out.shape[1]
-    low = np.empty((nn, nn))
-    y = np.empty((nn, nn))
-    a = np.empty((nn, nn))
-    d = np.empty(nn)
-    e = np.empty(nn)
-    v = np.empty(nn)
-    w = np.empty(nn)
-    nz = np.empty((nn + 1, nn), dtype=np.int64)
-    for it in range(k.shape[0]):
-        if _lowest(k[it], m[it], nn, reciprocal, 0.0, nlow, low, y, a, d, e, v, w, lam_out[it], nz):
-            code_out[it] = 0
-        else:
-            code_out[it] = 2
-            for i in range(nlow):
-                lam_out[it, i] = np.nan
+    s = _scratch(n, nlow)
+    lam4 = s[-1]
+    live = np.ones(LANES4, dtype=np.bool_)
+    ok = np.zeros(LANES4, dtype=np.bool_)
+    for first in range(0, k.shape[0], LANES4):
+        count = min(LANES4, k.shape[0] - first)
+        _lowest_four(k, m, first, count, live, n, reciprocal, 0.0, False, ok, s)
+        for i in range(count):
+            code_out[first + i] = 0 if ok[i] else 2
+            for j in range(nlow):
+                lam_out[first + i, j] = lam4[i, j] if ok[i] else np.nan
 
 
 @jit
@@ -635,6 +707,86 @@ def _add_inertia(mm, o, mass, c0, c1, c2, rot, i0, i1, i2):
 
 
 @jit
+def _group_out(first, count, npose, codes, ok, failed, lam4, lam_out, code_out):
+    """The results of the group of design-poses first … first + count − 1 (flat over nd × npose):
+    lam4 (4, nlow) into lam_out (nd, npose, nlow) where the item's code (codes (4,)) is 0 and the
+    pencil was solved (ok (4,)), else NaN; code_out (nd, npose) the code, `failed` where the pencil
+    was not solved."""
+    for i in range(count):
+        d, ip = (first + i) // npose, (first + i) % npose
+        code = codes[i]
+        if code == 0 and not ok[i]:
+            code = failed
+        for j in range(lam4.shape[1]):
+            lam_out[d, ip, j] = lam4[i, j] if code == 0 else np.nan
+        code_out[d, ip] = code
+
+
+@jit
+def _delta_pencil(g, q, kl, p, u, t, lumped, kk, mm, rot, erot, eye, ge, gp, w7, cpl, th):
+    """The Delta's K and M (kk, mm (24, 24)) at TCP position p (3,) for one design (g its
+    `DGEO_FIELDS` row, q its `DMASS_FIELDS` row, kl (12, 12) its upper arm's local 12×12); returns
+    0, 1 out of reach or 2 singular (a compliant shaft's pivot not positive).  rot, erot (3, 3),
+    eye (3, 3) the identity, ge, gp, w7, cpl (6,), th (3,) scratch."""
+    n = 24
+    if not _delta_ik(g, p, u, th):
+        return 1
+    big_r, la, lb, half_w, r, h = g[0], g[1], g[2], 0.5 * g[3], g[4], g[5]
+    k_theta = g[11]
+    shaft = np.isfinite(k_theta)
+    kb = g[10] / lb
+    half_arm = 0.5 * q[14] if lumped else 0.0
+    half_bar = 0.5 * q[15] if lumped else 0.0
+    for i in range(n):
+        for j in range(n):
+            kk[i, j] = 0.0
+            mm[i, j] = 0.0
+    pcz = p[2] - h
+    for k in range(3):
+        o = 6 * k
+        xa0, xa1, xa2, z0, z1, z2 = arm_frame(th[k], u[k], t[k], rot)
+        for bi in range(2):  # the arm's elbow block in F0: R kl[E, E] Rᵀ
+            for bj in range(2):
+                _rot_block(rot, kl, 6 + 3 * bi, 6 + 3 * bj, kk, o + 3 * bi, o + 3 * bj)
+        if shaft:  # the shaft's angle γ condensed: K_EE − c cᵀ / (sᵀ K_BB s + k_θ)
+            piv = shaft_coupling(kl, rot, z0, z1, z2, w7, cpl) + k_theta
+            if not piv > 0.0:
+                return 2
+            for i in range(6):
+                for j in range(6):
+                    kk[o + i, o + j] -= cpl[i] * cpl[j] / piv
+        e0 = big_r * u[k, 0] + la * xa0
+        e1 = big_r * u[k, 1] + la * xa1
+        e2 = big_r * u[k, 2] + la * xa2
+        c0, c1, c2 = p[0] + r * u[k, 0], p[1] + r * u[k, 1], pcz + r * u[k, 2]
+        for sg in range(2):
+            off = (1.0 if sg == 0 else -1.0) * half_w
+            r0, r1, r2 = bar_screws(e0, e1, e2, c0, c1, c2, p, off, z0, z1, z2, ge, gp)
+            o0, o1, o2 = off * z0, off * z1, off * z2
+            for i in range(6):
+                for j in range(6):
+                    kk[o + i, o + j] += kb * ge[i] * ge[j]
+                    kk[18 + i, o + j] -= kb * gp[i] * ge[j]
+                    kk[o + j, 18 + i] -= kb * gp[i] * ge[j]
+                    kk[18 + i, 18 + j] += kb * gp[i] * gp[j]
+            if half_bar != 0.0:  # point masses at the bar's ends
+                _add_inertia(mm, o, half_bar, o0, o1, o2, eye, 0.0, 0.0, 0.0)
+                _add_inertia(mm, 18, half_bar, r0, r1, r2, eye, 0.0, 0.0, 0.0)
+        for i in range(3):  # the elbow frame (u_k, t_k, e_z)
+            erot[i, 0] = u[k, i]
+            erot[i, 1] = z0 if i == 0 else (z1 if i == 1 else z2)
+            erot[i, 2] = 1.0 if i == 2 else 0.0
+        ec0 = erot[0, 0] * q[1] + erot[0, 1] * q[2] + erot[0, 2] * q[3]
+        ec1 = erot[1, 0] * q[1] + erot[1, 1] * q[2] + erot[1, 2] * q[3]
+        ec2 = erot[2, 0] * q[1] + erot[2, 1] * q[2] + erot[2, 2] * q[3]
+        _add_inertia(mm, o, q[0], ec0, ec1, ec2, erot, q[4], q[5], q[6])
+        if half_arm != 0.0:
+            _add_inertia(mm, o, half_arm, 0.0, 0.0, 0.0, eye, 0.0, 0.0, 0.0)
+    _add_inertia(mm, 18, q[7], q[8], q[9], q[10] - h, eye, q[11], q[12], q[13])
+    return 0
+
+
+@jit
 def delta_modal_batch(dgeo, dmass, u, t, poses, lumped, lam_out, code_out, mdiag_out):
     """The lowest nlow ω² (rad²/s²) of the Delta's 24-coordinate pencil for nd designs × npose poses.
 
@@ -643,117 +795,59 @@ def delta_modal_batch(dgeo, dmass, u, t, poses, lumped, lam_out, code_out, mdiag
     TCP positions (m); lumped: half of each member's mass at each moving end.  Writes lam_out
     (nd, npose, nlow) ascending (+inf: a massless direction; NaN unless ok), code_out (nd, npose)
     (module doc) and mdiag_out (nd, npose, 2) the largest |diagonal| of M's elbow blocks and of its
-    platform block (the caller checks that both groups carry inertia)."""
+    platform block (the caller checks that both groups carry inertia).
+
+    Four design-poses at a time (:func:`_lowest_four`): the direct pencil where M is positive
+    definite and the spectrum's spread keeps the least ω² to ~1e-11 (`DIRECT_SPREAD`; M is
+    block-diagonal: its factor and the reduction are cheap), else that item's reciprocal pencil.
+    A non-finite entry of K or M fails both (code 2)."""
     nd = dgeo.shape[0]
     npose = poses.shape[1]
     nlow = lam_out.shape[2]
     shared = poses.shape[0] == 1
     n = 24
+    q4 = LANES4
     kl = np.empty((12, 12))
     rot = np.empty((3, 3))
     erot = np.empty((3, 3))
     eye = np.eye(3)
-    kk = np.empty((n, n))
-    mm = np.empty((n, n))
-    low = np.empty((n, n))
-    y = np.empty((n, n))
-    aa = np.empty((n, n))
-    dv = np.empty(n)
-    ev = np.empty(n)
-    vv = np.empty(n)
-    wv = np.empty(n)
-    nz = np.empty((n + 1, n), dtype=np.int64)
+    kk = np.empty((q4, n, n))
+    mm = np.empty((q4, n, n))
     ge = np.empty(6)
     gp = np.empty(6)
     w7 = np.empty(6)
     cpl = np.empty(6)
     th = np.empty(3)
-    for d in range(nd):
-        g = dgeo[d]
-        q = dmass[d]
-        big_r, la, lb, half_w, r, h = g[0], g[1], g[2], 0.5 * g[3], g[4], g[5]
-        k_theta = g[11]
-        shaft = np.isfinite(k_theta)
-        kb = g[10] / lb
-        half_arm = 0.5 * q[14] if lumped else 0.0
-        half_bar = 0.5 * q[15] if lumped else 0.0
-        _beam_local(la, g[6], g[7], g[9], g[8], kl)  # the upper arm in its frame: one per design
-        for ip in range(npose):
-            p = poses[0 if shared else d, ip]
-            lam = lam_out[d, ip]
-            code = 0 if _delta_ik(g, p, u, th) else 1
-            if code == 0:
-                for i in range(n):
-                    for j in range(n):
-                        kk[i, j] = 0.0
-                        mm[i, j] = 0.0
-                pcz = p[2] - h
-                for k in range(3):
-                    o = 6 * k
-                    xa0, xa1, xa2, z0, z1, z2 = arm_frame(th[k], u[k], t[k], rot)
-                    for bi in range(2):  # the arm's elbow block in F0: R kl[E, E] Rᵀ
-                        for bj in range(2):
-                            _rot_block(rot, kl, 6 + 3 * bi, 6 + 3 * bj, kk, o + 3 * bi, o + 3 * bj)
-                    if shaft:  # the shaft's angle γ condensed: K_EE − c cᵀ / (sᵀ K_BB s + k_θ)
-                        piv = shaft_coupling(kl, rot, z0, z1, z2, w7, cpl) + k_theta
-                        if not piv > 0.0:
-                            code = 2
-                            break
-                        for i in range(6):
-                            for j in range(6):
-                                kk[o + i, o + j] -= cpl[i] * cpl[j] / piv
-                    e0 = big_r * u[k, 0] + la * xa0
-                    e1 = big_r * u[k, 1] + la * xa1
-                    e2 = big_r * u[k, 2] + la * xa2
-                    c0, c1, c2 = p[0] + r * u[k, 0], p[1] + r * u[k, 1], pcz + r * u[k, 2]
-                    for sg in range(2):
-                        off = (1.0 if sg == 0 else -1.0) * half_w
-                        r0, r1, r2 = bar_screws(e0, e1, e2, c0, c1, c2, p, off, z0, z1, z2, ge, gp)
-                        o0, o1, o2 = off * z0, off * z1, off * z2
-                        for i in range(6):
-                            for j in range(6):
-                                kk[o + i, o + j] += kb * ge[i] * ge[j]
-                                kk[18 + i, o + j] -= kb * gp[i] * ge[j]
-                                kk[o + j, 18 + i] -= kb * gp[i] * ge[j]
-                                kk[18 + i, 18 + j] += kb * gp[i] * gp[j]
-                        if half_bar != 0.0:  # point masses at the bar's ends
-                            _add_inertia(mm, o, half_bar, o0, o1, o2, eye, 0.0, 0.0, 0.0)
-                            _add_inertia(mm, 18, half_bar, r0, r1, r2, eye, 0.0, 0.0, 0.0)
-                    for i in range(3):  # the elbow frame (u_k, t_k, e_z)
-                        erot[i, 0] = u[k, i]
-                        erot[i, 1] = z0 if i == 0 else (z1 if i == 1 else z2)
-                        erot[i, 2] = 1.0 if i == 2 else 0.0
-                    ec0 = erot[0, 0] * q[1] + erot[0, 1] * q[2] + erot[0, 2] * q[3]
-                    ec1 = erot[1, 0] * q[1] + erot[1, 1] * q[2] + erot[1, 2] * q[3]
-                    ec2 = erot[2, 0] * q[1] + erot[2, 1] * q[2] + erot[2, 2] * q[3]
-                    _add_inertia(mm, o, q[0], ec0, ec1, ec2, erot, q[4], q[5], q[6])
-                    if half_arm != 0.0:
-                        _add_inertia(mm, o, half_arm, 0.0, 0.0, 0.0, eye, 0.0, 0.0, 0.0)
-                _add_inertia(mm, 18, q[7], q[8], q[9], q[10] - h, eye, q[11], q[12], q[13])
+    s = _scratch(n, nlow)
+    lam4 = s[-1]
+    live = np.zeros(q4, dtype=np.bool_)
+    ok = np.zeros(q4, dtype=np.bool_)
+    codes = np.zeros(q4, dtype=np.int64)
+    kl_of = -1
+    total = nd * npose
+    for first in range(0, total, q4):
+        count = min(q4, total - first)
+        for i in range(count):
+            d, ip = (first + i) // npose, (first + i) % npose
+            g = dgeo[d]
+            if kl_of != d:  # the upper arm in its frame: one per design
+                _beam_local(g[1], g[6], g[7], g[9], g[8], kl)
+                kl_of = d
+            code = _delta_pencil(g, dmass[d], kl, poses[0 if shared else d, ip], u, t, lumped, kk[i], mm[i],
+                                 rot, erot, eye, ge, gp, w7, cpl, th)
             top_e = 0.0
             top_p = 0.0
             if code == 0:
-                for i in range(18):
-                    top_e = max(top_e, abs(mm[i, i]))
-                for i in range(18, 24):
-                    top_p = max(top_p, abs(mm[i, i]))
-                for i in range(n):
-                    for j in range(n):
-                        if not np.isfinite(kk[i, j]):
-                            code = 2
-                # the direct pencil where M is positive definite and the spectrum's spread keeps the
-                # least ω² to ~1e-11 (M block-diagonal: its factor and the reduction are cheap), else
-                # the reciprocal pencil
-                if code == 0 and not _lowest(kk, mm, n, False, DIRECT_SPREAD, nlow, low, y, aa, dv, ev, vv, wv,
-                                             lam, nz) and not _lowest(kk, mm, n, True, 0.0, nlow, low, y, aa, dv,
-                                                                      ev, vv, wv, lam, nz):
-                    code = 2
+                for j in range(18):
+                    top_e = max(top_e, abs(mm[i, j, j]))
+                for j in range(18, 24):
+                    top_p = max(top_p, abs(mm[i, j, j]))
             mdiag_out[d, ip, 0] = top_e
             mdiag_out[d, ip, 1] = top_p
-            if code != 0:
-                for i in range(nlow):
-                    lam[i] = np.nan
-            code_out[d, ip] = code
+            codes[i] = code
+            live[i] = code == 0
+        _lowest_four(kk, mm, 0, count, live, n, False, DIRECT_SPREAD, True, ok, s)
+        _group_out(first, count, npose, codes, ok, 2, lam4, lam_out, code_out)
 
 
 # ---- the SMG ----
@@ -817,6 +911,97 @@ def _add_wrist_block(dst, src, r, h, o, x):
 
 
 @jit
+def _smg_pencil(g, q, kart_p, mem_p, kart_d, mem_d, lengths, half_p, half_d, d, dk, same_p, same_d, pose, kk, mm,
+                work, kp, kd, mw, kb, gx, rv, hv, rot, th, shear):
+    """The SMG's K and M (kk, mm (20, 20)) of design d (its rows of the arrays of
+    :func:`smg_modal_batch`; dk its row of kart_p, kart_d; same_p, same_d whether its members are
+    identical) at pose (4,); returns 0 or the posture's code (1 design, 2/3 unreachable, 4..7
+    flattened).  work (12, 12), kp (6, 6), kd (12, 12), mw, kb (6, 6), gx (6, 7), rv, hv (3,),
+    rot (3, 3), th (2, 4), shear (2, 2) scratch."""
+    n = 20
+    code = posture_item(g, pose, th, shear)  # 0, or 1 invalid, 2/3 unreachable, 4..7 flattened
+    if code != 0:
+        return code
+    for i in range(n):
+        for jj in range(n):
+            kk[i, jj] = 0.0
+            mm[i, jj] = 0.0
+    l0, l1, a1, l2, l3 = g[0], g[1], g[2], g[3], g[4]
+    px, py, pz = pose[0], pose[1], pose[2]
+    for j in range(2):
+        o = 7 * j
+        t1, t2, t3 = th[j, 0], th[j, 1], th[j, 2]
+        _pi_joint_limb(kart_p[dk], mem_p[d], t2 - g[9 + 2 * j], t2, True, lengths[d, 0], work, kp, same_p)
+        _pi_joint_limb(kart_d[dk], mem_d[d], t3 - g[10 + 2 * j], t3, False, lengths[d, 1], work, kd, same_d)
+        c1, s1 = np.cos(t1), np.sin(t1)
+        _rotate_z(kp, 6, c1, s1)
+        _rotate_z(kd, 12, c1, s1)
+        w = 0.0 if j == 0 else g[5]
+        bx = 0.0 if j == 0 else l0
+        rad3 = l1 + l2 * np.cos(t2) + l3 * np.cos(t3)  # O_J3 in F0
+        o3x, o3y, o3z = bx + rad3 * c1, rad3 * s1, a1 + l2 * np.sin(t2) + l3 * np.sin(t3)
+        # G (6, 7): [u_MP at P; γ] → the WB's SAD at O_J3: transfer(P, O_J3) (δ_O3 = δ_P + θ × r)
+        # and the screw s = [e_z; e_z × (O_J3 − A_J)] = [e_z; −w n_J]
+        rv[0], rv[1], rv[2] = o3x - px, o3y - py, o3z - pz
+        hv[0], hv[1], hv[2] = w * s1, -w * c1, 0.0
+        for i in range(6):  # EB: the proximal spring and the distal joint's EB block
+            for jj in range(6):
+                kk[o + i, o + jj] = kp[i, jj] + kd[i, jj]
+        _wrist_right(kd, 6, 6, rv, hv, gx)  # EB–(MP, γ): kd[EB, WB] G
+        for i in range(6):
+            for jj in range(7):
+                col = 14 + jj if jj < 6 else o + 6
+                kk[o + i, col] += gx[i, jj]
+                kk[col, o + i] += gx[i, jj]
+        for i in range(6):
+            for jj in range(6):
+                kb[i, jj] = kd[6 + i, 6 + jj]
+        _add_wrist_block(kk, kb, rv, hv, o, gx)  # (MP, γ) block: Gᵀ kd[WB, WB] G
+        # inertias: the limb frame (u_J, n_J, e_z)
+        rot[0, 0], rot[1, 0], rot[2, 0] = c1, s1, 0.0
+        rot[0, 1], rot[1, 1], rot[2, 1] = -s1, c1, 0.0
+        rot[0, 2], rot[1, 2], rot[2, 2] = 0.0, 0.0, 1.0
+        for body in range(2):  # EB (at O_J2, coordinates o..o+6), WB (at O_J3, into mw)
+            b7 = 7 * body
+            cx = rot[0, 0] * q[b7 + 1] + rot[0, 1] * q[b7 + 2]
+            cy = rot[1, 0] * q[b7 + 1] + rot[1, 1] * q[b7 + 2]
+            cz = q[b7 + 3]
+            if body == 0:
+                _add_inertia(mm, o, q[b7], cx, cy, cz, rot, q[b7 + 4], q[b7 + 5], q[b7 + 6])
+            else:
+                for i in range(6):
+                    for jj in range(6):
+                        mw[i, jj] = 0.0
+                _add_inertia(mw, 0, q[b7], cx, cy, cz, rot, q[b7 + 4], q[b7 + 5], q[b7 + 6])
+        for kind in range(2):  # lumped members: half at each moving end's hinge point
+            half = half_p[d] if kind == 0 else half_d[d]
+            mem = mem_p[d] if kind == 0 else mem_d[d]
+            al = g[9 + 2 * j + kind]
+            ca, sa = np.cos(al), np.sin(al)
+            for mi in range(half.shape[0]):
+                hm = half[mi]
+                if hm == 0.0:
+                    continue
+                ls, b = mem[mi, 0], mem[mi, 1]
+                # ℓ s/2 (cos α u + sin α e_z) + b n
+                fx = ls * ca * c1 - b * s1
+                fy = ls * ca * s1 + b * c1
+                fz = ls * sa
+                _add_inertia(mm, o, hm, fx, fy, fz, rot, 0.0, 0.0, 0.0)
+                if kind == 1:
+                    _add_inertia(mw, 0, hm, fx, fy, fz, rot, 0.0, 0.0, 0.0)
+        _add_wrist_block(mm, mw, rv, hv, o, gx)  # (MP, γ) block of M: Gᵀ M_WB G
+    cphi, sphi = np.cos(pose[3]), np.sin(pose[3])
+    rot[0, 0], rot[1, 0], rot[2, 0] = cphi, sphi, 0.0
+    rot[0, 1], rot[1, 1], rot[2, 1] = -sphi, cphi, 0.0
+    rot[0, 2], rot[1, 2], rot[2, 2] = 0.0, 0.0, 1.0
+    cx = cphi * q[15] - sphi * q[16]
+    cy = sphi * q[15] + cphi * q[16]
+    _add_inertia(mm, 14, q[14], cx, cy, q[17], rot, q[18], q[19], q[20])
+    return 0
+
+
+@jit
 def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, half_d, poses, lam_out, code_out):
     """The lowest nlow ω² (rad²/s²) of the SMG's 20-coordinate pencil (4.12), (4.49)–(4.52) for nd
     designs × npose poses (:mod:`model.smg.dynamics`; here ordered EB_I, γ_I, EB_II, γ_II, MP).
@@ -827,125 +1012,50 @@ def smg_modal_batch(geo, kart_p, mem_p, kart_d, mem_d, lengths, smass, half_p, h
     half_d (nd, Md) the mass lumped at each moving end of each proximal / distal member (kg, 0:
     massless members); poses (1 or nd, npose, 4).  Writes lam_out (nd, npose, nlow) ascending (NaN
     unless ok) and code_out (nd, npose): 0 ok, then the codes of `model.kernels.smg` (1 design,
-    2/3 unreachable, 4..7 flattened), 9 M not positive definite."""
+    2/3 unreachable, 4..7 flattened), 9 M not positive definite.  Four design-poses at a time
+    (:func:`_lowest_four`, the direct pencil)."""
     nd = geo.shape[0]
     npose = poses.shape[1]
     nlow = lam_out.shape[2]
     shared = poses.shape[0] == 1
     n = 20
+    q4 = LANES4
     work = np.empty((12, 12))
     kp = np.empty((6, 6))
     kd = np.empty((12, 12))
-    kk = np.empty((n, n))
-    mm = np.empty((n, n))
+    kk = np.empty((q4, n, n))
+    mm = np.empty((q4, n, n))
     mw = np.empty((6, 6))
     kb = np.empty((6, 6))
     gx = np.empty((6, 7))
     rv = np.empty(3)
     hv = np.empty(3)
     rot = np.empty((3, 3))
-    low = np.empty((n, n))
-    y = np.empty((n, n))
-    aa = np.empty((n, n))
-    dv = np.empty(n)
-    ev = np.empty(n)
-    vv = np.empty(n)
-    wv = np.empty(n)
-    nz = np.empty((n + 1, n), dtype=np.int64)
     th = np.empty((2, 4))
     shear = np.empty((2, 2))
+    s = _scratch(n, nlow)
+    lam4 = s[-1]
+    live = np.zeros(q4, dtype=np.bool_)
+    ok = np.zeros(q4, dtype=np.bool_)
+    codes = np.zeros(q4, dtype=np.int64)
     all_p = kart_p.shape[0] == 1 and nd > 0 and members_identical(kart_p[0], mem_p[0], False)
     all_d = kart_d.shape[0] == 1 and nd > 0 and members_identical(kart_d[0], mem_d[0], False)
-    for d in range(nd):
-        g = geo[d]
-        q = smass[d]
-        dk = 0 if kart_p.shape[0] == 1 else d
-        same_p = all_p or members_identical(kart_p[dk], mem_p[d], True)
-        same_d = all_d or members_identical(kart_d[dk], mem_d[d], True)
-        for ip in range(npose):
-            pose = poses[0 if shared else d, ip]
-            lam = lam_out[d, ip]
-            code = posture_item(g, pose, th, shear)  # 0, or 1 invalid, 2/3 unreachable, 4..7 flattened
-            if code == 0:
-                for i in range(n):
-                    for jj in range(n):
-                        kk[i, jj] = 0.0
-                        mm[i, jj] = 0.0
-                l0, l1, a1, l2, l3 = g[0], g[1], g[2], g[3], g[4]
-                px, py, pz = pose[0], pose[1], pose[2]
-                for j in range(2):
-                    o = 7 * j
-                    t1, t2, t3 = th[j, 0], th[j, 1], th[j, 2]
-                    _pi_joint_limb(kart_p[dk], mem_p[d], t2 - g[9 + 2 * j], t2, True, lengths[d, 0], work, kp, same_p)
-                    _pi_joint_limb(kart_d[dk], mem_d[d], t3 - g[10 + 2 * j], t3, False, lengths[d, 1], work, kd, same_d)
-                    c1, s1 = np.cos(t1), np.sin(t1)
-                    _rotate_z(kp, 6, c1, s1)
-                    _rotate_z(kd, 12, c1, s1)
-                    w = 0.0 if j == 0 else g[5]
-                    bx = 0.0 if j == 0 else l0
-                    rad3 = l1 + l2 * np.cos(t2) + l3 * np.cos(t3)  # O_J3 in F0
-                    o3x, o3y, o3z = bx + rad3 * c1, rad3 * s1, a1 + l2 * np.sin(t2) + l3 * np.sin(t3)
-                    # G (6, 7): [u_MP at P; γ] → the WB's SAD at O_J3: transfer(P, O_J3) (δ_O3 = δ_P + θ × r)
-                    # and the screw s = [e_z; e_z × (O_J3 − A_J)] = [e_z; −w n_J]
-                    rv[0], rv[1], rv[2] = o3x - px, o3y - py, o3z - pz
-                    hv[0], hv[1], hv[2] = w * s1, -w * c1, 0.0
-                    for i in range(6):  # EB: the proximal spring and the distal joint's EB block
-                        for jj in range(6):
-                            kk[o + i, o + jj] = kp[i, jj] + kd[i, jj]
-                    _wrist_right(kd, 6, 6, rv, hv, gx)  # EB–(MP, γ): kd[EB, WB] G
-                    for i in range(6):
-                        for jj in range(7):
-                            col = 14 + jj if jj < 6 else o + 6
-                            kk[o + i, col] += gx[i, jj]
-                            kk[col, o + i] += gx[i, jj]
-                    for i in range(6):
-                        for jj in range(6):
-                            kb[i, jj] = kd[6 + i, 6 + jj]
-                    _add_wrist_block(kk, kb, rv, hv, o, gx)  # (MP, γ) block: Gᵀ kd[WB, WB] G
-                    # inertias: the limb frame (u_J, n_J, e_z)
-                    rot[0, 0], rot[1, 0], rot[2, 0] = c1, s1, 0.0
-                    rot[0, 1], rot[1, 1], rot[2, 1] = -s1, c1, 0.0
-                    rot[0, 2], rot[1, 2], rot[2, 2] = 0.0, 0.0, 1.0
-                    for body in range(2):  # EB (at O_J2, coordinates o..o+6), WB (at O_J3, into mw)
-                        b7 = 7 * body
-                        cx = rot[0, 0] * q[b7 + 1] + rot[0, 1] * q[b7 + 2]
-                        cy = rot[1, 0] * q[b7 + 1] + rot[1, 1] * q[b7 + 2]
-                        cz = q[b7 + 3]
-                        if body == 0:
-                            _add_inertia(mm, o, q[b7], cx, cy, cz, rot, q[b7 + 4], q[b7 + 5], q[b7 + 6])
-                        else:
-                            for i in range(6):
-                                for jj in range(6):
-                                    mw[i, jj] = 0.0
-                            _add_inertia(mw, 0, q[b7], cx, cy, cz, rot, q[b7 + 4], q[b7 + 5], q[b7 + 6])
-                    for kind in range(2):  # lumped members: half at each moving end's hinge point
-                        half = half_p[d] if kind == 0 else half_d[d]
-                        mem = mem_p[d] if kind == 0 else mem_d[d]
-                        al = g[9 + 2 * j + kind]
-                        ca, sa = np.cos(al), np.sin(al)
-                        for mi in range(half.shape[0]):
-                            hm = half[mi]
-                            if hm == 0.0:
-                                continue
-                            ls, b = mem[mi, 0], mem[mi, 1]
-                            # ℓ s/2 (cos α u + sin α e_z) + b n
-                            fx = ls * ca * c1 - b * s1
-                            fy = ls * ca * s1 + b * c1
-                            fz = ls * sa
-                            _add_inertia(mm, o, hm, fx, fy, fz, rot, 0.0, 0.0, 0.0)
-                            if kind == 1:
-                                _add_inertia(mw, 0, hm, fx, fy, fz, rot, 0.0, 0.0, 0.0)
-                    _add_wrist_block(mm, mw, rv, hv, o, gx)  # (MP, γ) block of M: Gᵀ M_WB G
-                cphi, sphi = np.cos(pose[3]), np.sin(pose[3])
-                rot[0, 0], rot[1, 0], rot[2, 0] = cphi, sphi, 0.0
-                rot[0, 1], rot[1, 1], rot[2, 1] = -sphi, cphi, 0.0
-                rot[0, 2], rot[1, 2], rot[2, 2] = 0.0, 0.0, 1.0
-                cx = cphi * q[15] - sphi * q[16]
-                cy = sphi * q[15] + cphi * q[16]
-                _add_inertia(mm, 14, q[14], cx, cy, q[17], rot, q[18], q[19], q[20])
-                if not _lowest(kk, mm, n, False, 0.0, nlow, low, y, aa, dv, ev, vv, wv, lam, nz):
-                    code = 9
-            if code != 0:
-                for i in range(nlow):
-                    lam[i] = np.nan
-            code_out[d, ip] = code
+    same_of = -1
+    same_p = same_d = False
+    total = nd * npose
+    for first in range(0, total, q4):
+        count = min(q4, total - first)
+        for i in range(count):
+            d, ip = (first + i) // npose, (first + i) % npose
+            dk = 0 if kart_p.shape[0] == 1 else d
+            if same_of != d:
+                same_p = all_p or members_identical(kart_p[dk], mem_p[d], True)
+                same_d = all_d or members_identical(kart_d[dk], mem_d[d], True)
+                same_of = d
+            code = _smg_pencil(geo[d], smass[d], kart_p, mem_p, kart_d, mem_d, lengths, half_p, half_d, d, dk,
+                               same_p, same_d, poses[0 if shared else d, ip], kk[i], mm[i], work, kp, kd, mw, kb,
+                               gx, rv, hv, rot, th, shear)
+            codes[i] = code
+            live[i] = code == 0
+        _lowest_four(kk, mm, 0, count, live, n, False, 0.0, False, ok, s)
+        _group_out(first, count, npose, codes, ok, 9, lam4, lam_out, code_out)
