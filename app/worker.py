@@ -32,6 +32,7 @@ import os
 import re
 import signal
 import socket
+import sys
 import threading
 import time
 import uuid
@@ -339,8 +340,10 @@ def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_sec
         except StorageUnavailable as e:
             log.warning("worker %s: %s; retrying in %.1f s", me, e, backoff.delay)
             backoff.wait(pause)
+    warm = None
     if store is not None and not should_stop():  # beside the loop: a stop or an orphaning is seen at once
-        threading.Thread(target=_warm_kernels, name="kernels-warm-up", daemon=True).start()
+        warm = threading.Thread(target=_warm_kernels, name="kernels-warm-up", daemon=True)
+        warm.start()
     client = _dask_client(dask_scheduler)
     done = 0
     backoff.reset()
@@ -365,4 +368,28 @@ def worker_loop(db_url: str | None = None, lease_seconds: float = 30.0, poll_sec
             break
     if client is not None:
         client.close()
+    _end_warm_up(warm, stopping.is_set())
     return done
+
+
+def _end_warm_up(warm: threading.Thread | None, stopped: bool) -> None:
+    """A worker ending while its kernels still compile (a first start): a process must not exit
+    with that thread inside the compiler (the interpreter's shutdown kills it there: "FATAL:
+    exception not rethrown", an abort).  Done with its runs, it waits for the compilation (which is
+    cached for the next start); stopped (a signal, the server gone), it exits at once, its runs'
+    state already stored (what had compiled is cached).  In a thread other than the main one the
+    process does not end here: nothing to do."""
+    if warm is None or not warm.is_alive() or threading.current_thread() is not threading.main_thread():
+        return
+    if not stopped:
+        log.info("waiting for the kernels' compilation to finish (cached for the next start)")
+        warm.join()
+        return
+    log.info("stopping while the kernels compile (what has compiled is cached)")
+    logging.shutdown()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(0)

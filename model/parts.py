@@ -17,7 +17,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 __all__ = ["IsotropicMaterial", "PlyMaterial", "Material", "RoundSection", "RectTubeSection", "LaminateTubeSection",
            "LaminateBoxSection", "MatrixSection", "Section", "SECTION_MATERIAL_KIND", "Member", "PiJointSpec",
-           "BodyData", "PositiveFloat", "NonNegFloat", "FiniteFloat", "describe_validation_error", "check_section",
+           "BodyData", "PositiveFloat", "NonNegFloat", "FiniteFloat", "Length", "Extent", "Offset",
+           "describe_validation_error", "check_section",
            "packaged_json"]
 
 _STRICT = ConfigDict(extra="forbid")
@@ -40,6 +41,13 @@ Density = Annotated[float, Field(ge=1.0, le=1e5, allow_inf_nan=False, strict=Tru
 #: a member section's outer dimension or wall (m): at most 10 m (a larger one is a unit slip, mm
 #: for m, and leaves the structure's stiffness unresolved in double precision)
 SectionSize = Annotated[float, Field(gt=0, le=10.0, allow_inf_nan=False, strict=True)]
+#: a link length or a spacing (m): 1 µm to 100 m (a larger one is a unit slip, mm for m; beyond
+#: either end a member's EI/L³ leaves double precision: overflow, or the structure unresolved)
+Length = Annotated[float, Field(ge=1e-6, le=100.0, allow_inf_nan=False, strict=True)]
+#: a radius or an offset that may be zero (m): at most 100 m
+Extent = Annotated[float, Field(ge=0.0, le=100.0, allow_inf_nan=False, strict=True)]
+#: a signed offset (m): within ±100 m
+Offset = Annotated[float, Field(ge=-100.0, le=100.0, allow_inf_nan=False, strict=True)]
 
 
 class IsotropicMaterial(_Model):
@@ -132,7 +140,7 @@ class MatrixSection(_Model):
 
     kind: Literal["matrix"]
     stiffness: list[list[FiniteFloat]]
-    length: PositiveFloat
+    length: Length
     mass_per_length: NonNegFloat = 0.0
 
     @model_validator(mode="after")
@@ -172,7 +180,7 @@ SECTION_MATERIAL_KIND = {
 
 class Member(_Model):
     line: Literal[1, -1]
-    offset: FiniteFloat = 0.0
+    offset: Offset = 0.0
     section: Section
 
 
@@ -180,7 +188,7 @@ class PiJointSpec(_Model):
     """A Π-joint (MODEL.md §3): spacing s along q, hinge locking, α, members."""
 
     description: str | None = None
-    spacing: PositiveFloat
+    spacing: Length
     locked_hinges: Literal["body1", "body2", "none", "all"]
     short_side_angle_deg: FiniteFloat | None = None
     members: Annotated[list[Member], Field(min_length=1)]

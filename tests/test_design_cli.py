@@ -38,7 +38,8 @@ def _bad(mutate):
 BAD = {
     "missing field": (lambda d: d["geometry"].pop("l3"), "geometry.l3: Field required"),
     "negative length": (lambda d: d["geometry"].update(l1=-0.1), "geometry.l1:"),
-    "l2 <= 0": (lambda d: d["geometry"].update(l2=0.0), "geometry.l2: Input should be greater than 0"),
+    "l2 <= 0": (lambda d: d["geometry"].update(l2=0.0),
+                "geometry.l2: Input should be greater than or equal to 0.000001"),
     "unknown section kind": (
         lambda d: d["distal"]["members"][0]["section"].update(kind="hexagon"),
         "distal.members.0.section: Input tag 'hexagon'",

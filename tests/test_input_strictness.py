@@ -1,11 +1,11 @@
 """Numbers are numbers and materials are materials: a boolean or a numeric string where a number
-belongs is refused (not read as 1.0 or 0.6), an elastic modulus or a density outside what any
-material has is refused naming the field (it had reached the eigensolver: a traceback on the CLI,
-HTTP 500 on the API), and the CLI's JSON is strict JSON (null, never NaN)."""
+belongs is refused (not read as 1.0 or 0.6), an elastic modulus, a density or a length outside what
+any material or robot has is refused naming the field (it had reached the eigensolver: a traceback
+on the CLI, HTTP 500 on the API; or NumPy's overflow warnings), and the CLI's JSON is strict JSON
+(null, never NaN)."""
 
 import copy
 import json
-import math
 from importlib import resources
 
 import pytest
@@ -110,16 +110,59 @@ def _strict_json(text: str):
 
 
 def test_the_cli_json_is_strict_json(tmp_path, capsys):
-    """A Π-joint link of 0.1 nm: the constructions' stiffnesses are not finite; they come out null."""
-    path = tmp_path / "tiny.json"
-    path.write_text(json.dumps(_with("geometry.l2", 1e-10)))
-    assert main(["constructions", "--design", str(path), "--json"]) == 0
+    """An unreachable pose: its values come out null, never NaN."""
+    assert main(["stiffness", "reference", "--pose", "5,0,0.9,0", "--json"]) == 0
     out = _strict_json(capsys.readouterr().out)
-    diag = [v for row in out["constructions"] for v in row["stiffness_diagonal"].values()]
-    assert None in diag and all(v is None or math.isfinite(v) for v in diag)
+    res = out["results"][0]
+    assert res["reachable"] is False and res["K"] is None and res["kappa_t"] is None
+    assert res["theta"]["I"] == [None] * 4
+    path = tmp_path / "stiff.json"
     path.write_text(json.dumps(_with("materials.al6061.E", 1e20)))
     assert main(["frequencies", str(path)]) == 2
     assert "materials.al6061.E" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("fmt,field,value,words", [
+    ("smg", "geometry.l2", 1e300, "less than or equal to 100"),
+    ("smg", "geometry.l3", 1e-300, "greater than or equal to 0.000001"),
+    ("smg", "geometry.l2", 1e-10, "greater than or equal to 0.000001"),
+    ("smg", "geometry.l0", 101.0, "less than or equal to 100"),
+    ("smg", "geometry.a1", -1e300, "greater than or equal to -100"),
+    ("smg", "geometry.w_II", 1e5, "less than or equal to 100"),
+    ("smg", "distal.spacing", 1e300, "less than or equal to 100"),
+    ("smg", "distal.members.0.offset", 1e300, "less than or equal to 100"),
+    ("delta", "geometry.forearm", 1e300, "less than or equal to 100"),
+    ("delta", "geometry.upper_arm", 1e-300, "greater than or equal to 0.000001"),
+    ("delta", "geometry.tool_offset", -500.0, "greater than or equal to -100"),
+    ("delta", "geometry.platform_radius", 1e200, "less than or equal to 100"),
+])
+def test_a_length_no_robot_has(fmt, field, value, words, tmp_path, capsys):
+    """Link lengths 1 µm to 100 m, offsets within 100 m (a 10³⁰⁰ m link had reached NumPy's overflow
+    warnings on stderr; a 10⁻³⁰⁰ m one its division by zero): refused naming the field, nothing else
+    printed."""
+    model, base = (SMGDesign, REF) if fmt == "smg" else (DeltaDesign, delta_preset().model_dump(mode="json"))
+    msg = _first_error(model, _with(field, value, base))
+    assert msg.startswith(field + ": ") and words in msg, msg
+    path = tmp_path / "far.json"
+    path.write_text(json.dumps(_with(field, value, base)))
+    assert main(["stiffness", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {field}: ") and "Warning" not in err and len(err.splitlines()) == 1, err
+
+
+def test_the_length_bounds_keep_small_and_large_robots():
+    """A 1 mm Delta (a micro-robot's scale) and a 50 m SMG validate; their limits are inclusive."""
+    delta = delta_preset().model_dump(mode="json")
+    small = copy.deepcopy(delta)
+    for k in ("base_radius", "upper_arm", "forearm", "bar_spacing", "platform_radius"):
+        small["geometry"][k] = delta["geometry"][k] * 1e-3
+    assert DeltaDesign.model_validate(small).geometry.upper_arm == delta["geometry"]["upper_arm"] * 1e-3
+    big = copy.deepcopy(REF)
+    for k in ("l0", "l2", "l3"):
+        big["geometry"][k] = 50.0
+    big["geometry"]["a1"] = -100.0
+    assert SMGDesign.model_validate(big).geometry.l2 == 50.0
+    assert SMGDesign.model_validate(_with("geometry.l3", 1e-6)).geometry.l3 == 1e-6
 
 
 @pytest.mark.parametrize("field,value", [("distal.members.0.section.diameter", 1e10),

@@ -14,9 +14,11 @@ from pydantic import Field, model_validator
 from ..parts import (
     SECTION_MATERIAL_KIND,
     BodyData,
+    Extent,
     FiniteFloat,
+    Length,
     Material,
-    NonNegFloat,
+    Offset,
     PositiveFloat,
     Section,
     _Model,
@@ -28,14 +30,14 @@ __all__ = ["DeltaDesign", "DeltaGeometry", "DELTA_PRESETS", "delta_preset"]
 
 
 class DeltaGeometry(_Model):
-    """DELTA.md §2 lengths (m): R, L_a, L_b, w, r, h."""
+    """DELTA.md §2 lengths (m): R, L_a, L_b (1 µm to 100 m), w, r (at most 100 m), h (within ±100 m)."""
 
-    base_radius: PositiveFloat
-    upper_arm: PositiveFloat
-    forearm: PositiveFloat
-    bar_spacing: NonNegFloat
-    platform_radius: NonNegFloat
-    tool_offset: FiniteFloat = 0.0
+    base_radius: Length
+    upper_arm: Length
+    forearm: Length
+    bar_spacing: Extent
+    platform_radius: Extent
+    tool_offset: Offset = 0.0
 
 
 class MemberSection(_Model):

@@ -13,8 +13,10 @@ Layout ("lanes last"): a matrix batch is a flat float64 array, entry (i, j) of l
 ``i · 4 + l``; a per-lane scalar batch (τ, scale) at ``l``.  Each lane performs the arithmetic of
 LAPACK's dsytd2 (lower) on its own matrix, in the order of :func:`model.kernels.modal._householder`
 (whose A v, four rows at a time, keeps the row-by-row order of its terms), without fused
-multiply-adds: each lane's tridiagonal equals that function's bit for bit (the tests check it), and
-a lane's NaN or infinity stays in its lane.
+multiply-adds: each lane's tridiagonal equals that function's bit for bit (the tests check it; a
+zero coupling may differ in its sign: a column already reduced takes the identity reflector's null
+update, which that function skips, and which can turn −0.0 below it into +0.0; only |e| and e²
+are used), and a lane's NaN or infinity stays in its lane.
 """
 
 from __future__ import annotations

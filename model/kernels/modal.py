@@ -544,7 +544,8 @@ def _lowest(k, m, n, reciprocal, spread, nlow, low, y, a, d, e, v, w, lam, nz):
 def _tridiagonal_lowest(n, reciprocal, spread, nlow, low, y, a, d, e, v, w, lam):
     """The lowest `nlow` ω² into lam (ascending) from the tridiagonal (d (n,), e[1:]) of the reduced
     pencil (:func:`_factored`: of the direct pencil, eigenvalues ω²; with `reciprocal`, μ = 1/ω²);
-    False when it is not finite (a non-finite entry of the pencil spreads to it), or (direct pencil,
+    False when it is not finite (a non-finite entry of the reduced matrix's lower triangle, which is
+    all that Householder reads, spreads to it), or (direct pencil,
     spread > 0) when its Gershgorin bound exceeds `spread` × the least ω²: the least is then
     determined only to rounding × that ratio (the reciprocal pencil is not).  low, y, a (n, n),
     v, w (n,) scratch (a's rows hold the dqds arrays).
@@ -800,7 +801,8 @@ def delta_modal_batch(dgeo, dmass, u, t, poses, lumped, lam_out, code_out, mdiag
     Four design-poses at a time (:func:`_lowest_four`): the direct pencil where M is positive
     definite and the spectrum's spread keeps the least ω² to ~1e-11 (`DIRECT_SPREAD`; M is
     block-diagonal: its factor and the reduction are cheap), else that item's reciprocal pencil.
-    A non-finite entry of K or M fails both (code 2)."""
+    A non-finite entry of K or M where the solver reads them (the lower triangles; K and M are
+    assembled symmetric, their pairs of entries by the same products) fails both (code 2)."""
     nd = dgeo.shape[0]
     npose = poses.shape[1]
     nlow = lam_out.shape[2]

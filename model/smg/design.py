@@ -17,9 +17,11 @@ from pydantic import Field, field_validator, model_validator
 from ..parts import (
     SECTION_MATERIAL_KIND,
     BodyData,
+    Extent,
     FiniteFloat,
+    Length,
     Material,
-    NonNegFloat,
+    Offset,
     PiJointSpec,
     PositiveFloat,
     _Model,
@@ -33,17 +35,18 @@ __all__ = ["SMGDesign", "Geometry", "Pose", "preset", "PRESETS", "design_from_th
 
 
 class Geometry(_Model):
-    """MODEL.md §4 lengths (m) and the platform's rotation ratio ρ of §7."""
+    """MODEL.md §4 lengths (m: l0, l2, l3 1 µm to 100 m, the others within 100 m) and the platform's
+    rotation ratio ρ of §7."""
 
-    l0: PositiveFloat
-    l1: NonNegFloat
-    a1: FiniteFloat
-    l2: PositiveFloat
-    l3: PositiveFloat
-    w_II: NonNegFloat
-    a_II: NonNegFloat
-    a_I: NonNegFloat
-    h: FiniteFloat
+    l0: Length
+    l1: Extent
+    a1: Offset
+    l2: Length
+    l3: Length
+    w_II: Extent
+    a_II: Extent
+    a_I: Extent
+    h: Offset
     rotation_ratio: PositiveFloat = 2.0
 
 
