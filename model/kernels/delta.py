@@ -9,7 +9,9 @@ the tests compare it with (1e-12 scaled):
   ``g_E = [(a − E) × b; b]``, ``g_P = [(c − P) × b; b]``; with a finite actuator stiffness k_θ the
   shaft's angle γ (twist s = [t_k; 0] at B_k) as a seventh condensed coordinate;
 * the elbow (and γ) condensed by elimination without pivoting with the reference's pivot test
-  (``pivot > 1e-13 max diag``), ``K_limb = K_PP − K_PE A⁻¹ K_EP``; the 6×6 the limbs' sum;
+  (``pivot > 1e-13 max diag``), ``K_limb = K_PP − K_PE A⁻¹ K_EP``, the coupling of rank two
+  (``K_PE = −k_b G_P G_Eᵀ``, the bars' screws as columns): ``K_PP − k_b² G_P (G_Eᵀ A⁻¹ G_E) G_Pᵀ``,
+  two right-hand sides; the 6×6 the limbs' sum;
 * the platform "unheld" test of :func:`model.structure.unheld` (the least eigenvalue of
   ``D^-½ K D^-½`` below UNHELD_TOL) as Sylvester's inertia: ``D^-½ K D^-½ − UNHELD_TOL·1`` is not
   positive definite, i.e. a pivot of its elimination is not positive.
@@ -231,8 +233,8 @@ def delta_stiffness_batch(dgeo, u, t, poses, k_out, theta_out, code_out):
     rot = np.empty((3, 3))
     a = np.empty((7, 7))
     x = np.empty((7, 6))
-    kpe = np.empty((6, 6))
-    kpp = np.empty((6, 6))
+    ges = np.empty((6, 2))
+    gps = np.empty((6, 2))
     kt = np.empty((6, 6))
     sc = np.empty((6, 6))
     ge = np.empty(6)
@@ -265,38 +267,41 @@ def delta_stiffness_batch(dgeo, u, t, poses, k_out, theta_out, code_out):
                     e1 = big_r * u[k, 1] + la * xa1
                     e2 = big_r * u[k, 2] + la * xa2
                     c0, c1, c2 = p[0] + r * u[k, 0], p[1] + r * u[k, 1], pcz + r * u[k, 2]
-                    for i in range(6):
-                        for j in range(6):
-                            kpe[i, j] = 0.0
-                            kpp[i, j] = 0.0
-                    for sg in range(2):
+                    for sg in range(2):  # the bars' screws: G_E, G_P (6, 2) as x's and gps's columns
                         bar_screws(e0, e1, e2, c0, c1, c2, p, (1.0 if sg == 0 else -1.0) * half_w, z0, z1, z2,
                                    ge, gp)
                         for i in range(6):
+                            x[i, sg] = ge[i]
+                            ges[i, sg] = ge[i]
+                            gps[i, sg] = gp[i]
                             for j in range(6):
                                 a[i, j] += kb * ge[i] * ge[j]
-                                kpe[i, j] -= kb * gp[i] * ge[j]
-                                kpp[i, j] += kb * gp[i] * gp[j]
+                                kt[i, j] += kb * gp[i] * gp[j]  # K_PP
+                    x[6, 0] = 0.0  # γ's row of G_E
+                    x[6, 1] = 0.0
                     if shaft:  # γ: coupling K_EB s and sᵀ K_BB s + k_θ, s = [t; 0] at B
                         sbs = shaft_coupling(kl, rot, z0, z1, z2, w7, cpl)
                         for i in range(6):
                             a[i, 6] = cpl[i]
                             a[6, i] = cpl[i]
                         a[6, 6] = sbs + k_theta
-                    for i in range(6):  # rhs = K_EP (6 or 7 rows: γ's row 0)
-                        for j in range(6):
-                            x[i, j] = kpe[j, i]
-                    for j in range(6):
-                        x[6, j] = 0.0
-                    if not _solve_spd(a, n, x, 6):
+                    # K_PE = −k_b G_P G_Eᵀ has rank two: K_PE A⁻¹ K_EP = k_b² G_P (G_Eᵀ A⁻¹ G_E) G_Pᵀ
+                    if not _solve_spd(a, n, x, 2):
                         code = 2
                         break
+                    s00 = s01 = s10 = s11 = 0.0
+                    for i in range(6):  # S = G_Eᵀ A⁻¹ G_E (γ's row of G_E is 0)
+                        s00 += ges[i, 0] * x[i, 0]
+                        s01 += ges[i, 0] * x[i, 1]
+                        s10 += ges[i, 1] * x[i, 0]
+                        s11 += ges[i, 1] * x[i, 1]
+                    kb2 = kb * kb
                     for i in range(6):
+                        p0, p1 = gps[i, 0], gps[i, 1]
+                        r0 = kb2 * (p0 * s00 + p1 * s10)
+                        r1 = kb2 * (p0 * s01 + p1 * s11)
                         for j in range(6):
-                            acc = kpp[i, j]
-                            for q in range(6):
-                                acc -= kpe[i, q] * x[q, j]
-                            kt[i, j] += acc
+                            kt[i, j] -= r0 * gps[j, 0] + r1 * gps[j, 1]
             ko = k_out[d, ip]
             if code == 0:
                 for i in range(6):
