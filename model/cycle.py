@@ -22,7 +22,8 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["PERIOD", "TAU", "CycleProfile", "cycle_times", "cycle_profile", "sampled_profile", "cycle_poses"]
+__all__ = ["PERIOD", "TAU", "CycleProfile", "cycle_times", "cycle_profile", "sampled_profile", "cycle_poses",
+           "shared_poses"]
 
 PERIOD = 0.5
 HALF = 0.25
@@ -133,3 +134,14 @@ def cycle_poses(reference_pose, rotation_ratio, n: int) -> np.ndarray:
     out[..., 2] -= LIFT_Z * prof.w
     out[..., 3] += prof.psi / rho[..., None]
     return out
+
+
+def shared_poses(p: np.ndarray, nd: int) -> np.ndarray:
+    """Poses p (n, k) shared by nd designs as a read-only (nd, n, k) view: broadcast, or for one
+    design p[None] (what broadcasting gives, at a fraction of its cost: a single design-pose's call
+    ~10 µs faster on a slow day)."""
+    if nd != 1:
+        return np.broadcast_to(p, (nd,) + p.shape)
+    v = p[None]
+    v.flags.writeable = False
+    return v

@@ -185,3 +185,19 @@ def test_the_least_eigenvalue_stays_accurate_when_the_two_smallest_meet():
     a = 0.5 * (a + np.swapaxes(a, -1, -2))
     ref = np.linalg.eigvalsh(a)[:, 0]
     assert np.max(np.abs(eigvalsh3_min(a) - ref) / ref) < 1e-12
+
+
+def test_poses_shared_by_the_designs_are_a_read_only_view():
+    """(n, 4) poses for one design or many: (nd, n, 4), read-only (the caller's array is not
+    written through the result), the same values; the Delta's likewise."""
+    from model.delta import delta_preset
+    from model.delta.analysis import as_delta_batch, delta_stiffness
+
+    base = preset()
+    poses = np.array([[0.3, 0.0, 0.991, 0.0], [0.31, 0.02, 0.98, 0.1]])
+    for nd in (1, 3):
+        r = evaluate_stiffness(DesignBatch.from_designs([base] * nd), poses)
+        assert r.poses.shape == (nd, 2, 4) and not r.poses.flags.writeable
+        assert all(np.array_equal(r.poses[i], poses) for i in range(nd)) and r.ok.all()
+        d = delta_stiffness(as_delta_batch([delta_preset()] * nd), poses[:, :3] - [0.3, 0.0, 0.1])
+        assert d.poses.shape == (nd, 2, 3) and not d.poses.flags.writeable

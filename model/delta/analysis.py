@@ -12,9 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..cycle import cycle_profile, cycle_times
+from ..cycle import cycle_profile, cycle_times, shared_poses
 from ..inertia import FrequencyResult, generalized_eigh, squared_frequencies
 from ..kernels import kernels_enabled
+from ..kernels.delta import delta_stiffness_batch
+from ..kernels.indices import indices_batch
 from ..stiffness_indices import CartesianStiffnessResult, stiffness_indices
 from ..structure import UNHELD_REASON, describe_mechanism, frequencies_from_eigenvalues, unheld
 from .design import DeltaDesign
@@ -60,7 +62,7 @@ def delta_poses(b: DeltaBatch, poses=None, cycle: int | None = None) -> np.ndarr
         p = p[..., :3]
     if p.shape[-1] != 3:
         raise ValueError(f"poses: expected (x, y, z) per pose, got shape {p.shape}")
-    return np.broadcast_to(p, (nd,) + p.shape[-2:]) if p.ndim == 2 else p
+    return shared_poses(p, nd) if p.ndim == 2 else p
 
 
 @dataclass(frozen=True)
@@ -108,9 +110,6 @@ def _packed(b: DeltaBatch) -> np.ndarray:
 
 def _delta_stiffness_compiled(b: DeltaBatch, p: np.ndarray) -> DeltaStiffnessResult:
     """`delta_stiffness` by the compiled kernel :func:`model.kernels.delta.delta_stiffness_batch`."""
-    from ..kernels.delta import delta_stiffness_batch
-    from ..kernels.indices import indices_batch
-
     nd, npose = p.shape[:2]
     pk = p[:1] if nd > 1 and p.strides[0] == 0 else p  # poses shared by every design
     pk = np.ascontiguousarray(pk, dtype=float)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..cycle import sampled_profile
+from ..cycle import sampled_profile, shared_poses
 from ..inertia import squared_frequencies
 from ..kernels import kernels_enabled
 from ..stiffness_indices import CartesianStiffnessResult, stiffness_indices
@@ -78,7 +78,7 @@ def robot_poses(robot: CompiledRobot, poses=None, cycle: int | None = None) -> n
         p = p[..., :3]
     if p.shape[-1] != k:
         raise ValueError(f"poses: a {robot.spec.platform.motion} pose has {k} values, got {p.shape[-1]}")
-    return np.broadcast_to(p, (len(robot),) + p.shape[-2:]) if p.ndim == 2 else p
+    return shared_poses(p, len(robot)) if p.ndim == 2 else p
 
 
 @dataclass(frozen=True)

@@ -13,8 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..cycle import cycle_poses
+from ..cycle import cycle_poses, shared_poses
 from ..kernels import kernels_enabled
+from ..kernels.indices import indices_batch
+from ..kernels.smg import smg_stiffness_batch
 from ..members.pi_joint import FLATTENED_TOL
 from ..stiffness_indices import CartesianStiffnessResult, stiffness_indices
 from .batch import JOINTS, LIMBS, DesignBatch
@@ -84,10 +86,10 @@ def _poses(batch: DesignBatch, poses, cycle):
     if p.shape[-1] != 4:
         raise ValueError(f"poses: expected (..., 4) arrays of (x, y, z, phi), got shape {p.shape}")
     if p.ndim == 2:
-        p = np.broadcast_to(p, (nd,) + p.shape)
+        p = shared_poses(p, nd)
     if p.ndim != 3 or p.shape[0] != nd:
         raise ValueError(f"poses: expected (n_poses, 4) or (n_designs={nd}, n_poses, 4), got {p.shape}")
-    if not np.all(np.isfinite(p)):
+    if not np.isfinite(p).all():
         raise ValueError("poses: non-finite coordinates")
     return p
 
@@ -211,9 +213,6 @@ def status_reasons(code, batch: DesignBatch) -> np.ndarray:
 def _evaluate_compiled(designs, poses, cycle) -> StiffnessResult:
     """`evaluate_stiffness` by the compiled kernel :func:`model.kernels.smg.smg_stiffness_batch`:
     one pass over the design-poses, the batch packed once (`DesignBatch.kernel_arrays`)."""
-    from ..kernels.indices import indices_batch
-    from ..kernels.smg import smg_stiffness_batch
-
     batch = as_batch(designs)
     p = _poses(batch, poses, cycle)
     nd, npose = p.shape[:2]
