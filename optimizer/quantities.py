@@ -101,11 +101,29 @@ def _delta_frequencies(batch, cycle=None):
     return delta_frequencies(batch, cycle=cycle, n=1)
 
 
-def _robot_frequencies(batch, cycle=None):
-    """The lowest natural frequency only (the compiled n-lowest path of the generic robots)."""
-    from model.robot import robot_frequencies
+def _posture(batch, cache, cycle=None):
+    """A generic robot's posture at its reference pose (cycle None) or the cycle's samples,
+    solved once per population and shared by its analyses."""
+    key = ("posture", cycle)
+    if key not in cache:
+        from model.robot.analysis import robot_posture
 
-    return robot_frequencies(batch, cycle=cycle, n=1)
+        cache[key] = robot_posture(batch, cycle=cycle)
+    return cache[key]
+
+
+def _robot_analyses(cache):
+    """The generic path's stiffness and lowest frequency (the compiled n-lowest path) at the
+    population's shared postures."""
+    from model.robot import robot_frequencies, robot_stiffness
+
+    def stiffness_of(batch, cycle=None):
+        return robot_stiffness(batch, posture=_posture(batch, cache, cycle))
+
+    def frequencies_of(batch, cycle=None):
+        return robot_frequencies(batch, n=1, posture=_posture(batch, cache, cycle))
+
+    return stiffness_of, frequencies_of
 
 
 def _compiled(designs, cache: dict):
@@ -119,13 +137,8 @@ def _compiled(designs, cache: dict):
 def _reference_structure(designs, cache):
     """The designs' structure at their reference poses (computed once per population) and the poses."""
     if "reference_structure" not in cache:
-        from model.robot.kinematics import inverse_kinematics
-        from model.robot.posture import robot_structure
-
-        r = _compiled(designs, cache)
-        p = r.reference_pose[:, None, :]
-        ik = inverse_kinematics(r, p)
-        cache["reference_structure"] = (robot_structure(r, [np.where(ik.ok[..., None], q, 0.0) for q in ik.q], p), p)
+        posture = _posture(_compiled(designs, cache), cache)
+        cache["reference_structure"] = (posture.structure, posture.poses)
     return cache["reference_structure"]
 
 
@@ -198,22 +211,22 @@ def _dynamics(designs, cache, samples):
     if key not in cache:
         r = _compiled(designs, cache)
         x, xd, xdd = robot_cycle_trajectory(r, samples)
-        cache[key] = robot_inverse_dynamics(r, x, xd, xdd)
+        cache[key] = robot_inverse_dynamics(r, x, xd, xdd, posture=_posture(r, cache, samples))
     return cache[key]
 
 
 def _conditioning(designs, cache, samples, mode) -> np.ndarray:
     """cond(A_t) with A_t the actuator rates per unit TCP rate along x, y, z (pose or cycle)."""
-    from model.robot.analysis import robot_cycle_poses
     from model.robot.dynamics import robot_inverse_dynamics
 
     r = _compiled(designs, cache)
-    x = r.reference_pose[:, None, :] if mode == "pose" else robot_cycle_poses(r, samples)
+    posture = _posture(r, cache, None if mode == "pose" else samples)
+    x = posture.poses
     cols = []
     for j in range(3):
         xd = np.zeros_like(x)
         xd[..., j] = 1.0
-        res = robot_inverse_dynamics(r, x, xd, np.zeros_like(x), gravity=False)
+        res = robot_inverse_dynamics(r, x, xd, np.zeros_like(x), gravity=False, posture=posture)
         cols.append(np.where(res.ok[..., None], res.qd_actuated, np.nan))
     a = np.stack(cols, -1)  # (nd, n, n_a, 3)
     ok = np.all(np.isfinite(a), axis=(-1, -2))
@@ -238,11 +251,9 @@ def population_quantities(designs, wanted, samples: int, cycle_reachable: bool,
         batch = as_delta_batch(designs)
         cache["delta_batch"] = batch
         stiffness_of, frequencies_of = _delta_stiffness, _delta_frequencies
-    elif family is RobotDescription:  # compiled once for every analysis
-        from model.robot import robot_stiffness
-
+    elif family is RobotDescription:  # compiled once, each pose set's posture once, for every analysis
         batch = _compiled(designs, cache)
-        stiffness_of, frequencies_of = robot_stiffness, _robot_frequencies
+        stiffness_of, frequencies_of = _robot_analyses(cache)
     else:
         batch, stiffness_of, frequencies_of = designs, stiffness, frequencies
     pose = stiffness_of(batch)
@@ -298,7 +309,7 @@ def population_quantities(designs, wanted, samples: int, cycle_reachable: bool,
 
             r = _compiled(designs, cache)
             x, xd, xdd = robot_cycle_trajectory(r, samples)
-            st = robot_member_stresses(r, x, xd, xdd)
+            st = robot_member_stresses(r, x, xd, xdd, posture=_posture(r, cache, samples))
             v = np.where(st.ok[..., None], st.ratio, np.nan).max(axis=-1) if st.ratio.shape[-1] else \
                 np.zeros(st.ok.shape)
             out[label] = _reduce(v, st.ok, "cycle_max")

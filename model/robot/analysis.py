@@ -18,11 +18,11 @@ from ..stiffness_indices import CartesianStiffnessResult, stiffness_indices
 from ..structure import UNHELD_REASON, describe_mechanism, frequencies_from_eigenvalues, unheld
 from .compiled import CompiledRobot, compile_robot
 from .description import RobotDescription
-from .kinematics import inverse_kinematics
+from .kinematics import IKResult, inverse_kinematics
 from .posture import robot_structure
 
-__all__ = ["RobotStiffnessResult", "RobotFrequencyResult", "robot_stiffness", "robot_frequencies", "robot_poses",
-           "robot_cycle_poses", "robot_cycle_trajectory", "as_compiled", "POSE_SIZE"]
+__all__ = ["RobotStiffnessResult", "RobotFrequencyResult", "RobotPosture", "robot_stiffness", "robot_frequencies",
+           "robot_posture", "robot_poses", "robot_cycle_poses", "robot_cycle_trajectory", "as_compiled", "POSE_SIZE"]
 
 POSE_SIZE = {"3T": 3, "3T1R": 4, "6": 6}
 
@@ -81,6 +81,54 @@ def robot_poses(robot: CompiledRobot, poses=None, cycle: int | None = None) -> n
     return shared_poses(p, len(robot)) if p.ndim == 2 else p
 
 
+class RobotPosture:
+    """Designs at poses, for the analyses that share them: the poses (nd, n, k), each limb's
+    variables there (:func:`inverse_kinematics`) and the structure of the posture
+    (:func:`robot_structure`, bodies with their inertia), built once on first use.  Given to
+    :func:`robot_stiffness`, :func:`robot_frequencies`, `robot_inverse_dynamics` and
+    `robot_member_stresses` at the same poses, each computes what it did alone from the same
+    kinematics and structure (a population's evaluation solves the inverse kinematics of each
+    pose set once).  Treat as read-only."""
+
+    def __init__(self, robot: CompiledRobot, poses: np.ndarray):
+        self.robot = robot
+        self.poses = poses
+        self.ik: IKResult = inverse_kinematics(robot, poses)
+        #: the limb variables with 0 where the pose is out of reach (as the structure is built)
+        self.q = [np.where(self.ik.ok[..., None], qi, 0.0) for qi in self.ik.q]
+        self._structure = None
+
+    @property
+    def structure(self):
+        if self._structure is None:
+            self._structure = robot_structure(self.robot, self.q, self.poses)
+        return self._structure
+
+    def check(self, robot: CompiledRobot, poses=None) -> None:
+        """ValueError unless this posture is of `robot` (the same compiled designs) at `poses`."""
+        if robot is not self.robot:
+            raise ValueError("posture: computed for another compiled robot")
+        if poses is not None and not (np.shape(poses) == self.poses.shape and np.array_equal(poses, self.poses)):
+            raise ValueError("posture: computed at other poses")
+
+
+def robot_posture(robot, poses=None, *, cycle: int | None = None) -> RobotPosture:
+    """The designs' posture at poses (as :func:`robot_poses`: given, the cycle's, or the
+    reference pose) for the analyses to share (see :class:`RobotPosture`)."""
+    r = as_compiled(robot)
+    return RobotPosture(r, robot_poses(r, poses, cycle))
+
+
+def _posture_of(robot, poses, cycle, posture) -> tuple[CompiledRobot, RobotPosture | None]:
+    """(the compiled robot, the given posture checked against it) for the analyses."""
+    if posture is None:
+        return as_compiled(robot), None
+    if poses is not None or cycle is not None:
+        raise ValueError("posture: give the poses (or the cycle) or a posture, not both")
+    posture.check(robot)
+    return posture.robot, posture
+
+
 @dataclass(frozen=True)
 class RobotStiffnessResult(CartesianStiffnessResult):
     """Leading axes (n_designs, n_poses): poses, K (…, 6, 6) at the TCP, indices, q per limb,
@@ -92,13 +140,17 @@ class RobotStiffnessResult(CartesianStiffnessResult):
     reason: np.ndarray
 
 
-def robot_stiffness(robot, poses=None, *, cycle: int | None = None) -> RobotStiffnessResult:
-    """The 6×6 at the TCP and its indices for described robots at poses."""
-    r = as_compiled(robot)
-    p = robot_poses(r, poses, cycle)
-    ik = inverse_kinematics(r, p)
-    q = [np.where(ik.ok[..., None], qi, 0.0) for qi in ik.q]
-    st = robot_structure(r, q, p, inertia=False)
+def robot_stiffness(robot, poses=None, *, cycle: int | None = None,
+                    posture: RobotPosture | None = None) -> RobotStiffnessResult:
+    """The 6×6 at the TCP and its indices for described robots at poses (or at a shared
+    `posture`, :func:`robot_posture`)."""
+    r, posture = _posture_of(robot, poses, cycle, posture)
+    if posture is None:
+        p = robot_poses(r, poses, cycle)
+        ik = inverse_kinematics(r, p)
+        st = robot_structure(r, [np.where(ik.ok[..., None], qi, 0.0) for qi in ik.q], p, inertia=False)
+    else:
+        p, ik, st = posture.poses, posture.ik, posture.structure
     k, idle = st.cartesian_stiffness(r.spec.platform.body)
     k = np.broadcast_to(k, p.shape[:-1] + (6, 6))
     finite = np.all(np.isfinite(k), axis=(-1, -2))
@@ -134,7 +186,7 @@ class RobotFrequencyResult:
 
 
 def robot_frequencies(robot, poses=None, *, cycle: int | None = None, lumped: bool = False,
-                      n: int | None = None) -> RobotFrequencyResult:
+                      n: int | None = None, posture: RobotPosture | None = None) -> RobotFrequencyResult:
     """Natural frequencies ``K v = ω² M v`` (4.12) (Hz) at poses; massless members (or half of each
     member's mass lumped at each end with `lumped`).
 
@@ -142,13 +194,17 @@ def robot_frequencies(robot, poses=None, *, cycle: int | None = None, lumped: bo
     inertia; by the compiled pencil solver (:func:`model.kernels.modal.pencil_lowest_batch`: the
     reciprocal pencil ``M v = μ K v`` as :func:`model.inertia.squared_frequencies`, K's Cholesky
     factor, Householder, the extreme μ alone by dqds) unless ``SMG_KERNELS=numpy``; equal to the
-    first n of the full spectrum (the NumPy reference)."""
+    first n of the full spectrum (the NumPy reference).  posture: a shared one
+    (:func:`robot_posture`) instead of poses or the cycle."""
     if n is not None and (isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1):
         raise ValueError(f"n: a whole number of frequencies, at least 1, got {n!r}")
-    r = as_compiled(robot)
-    p = robot_poses(r, poses, cycle)
-    ik = inverse_kinematics(r, p)
-    st = robot_structure(r, [np.where(ik.ok[..., None], qi, 0.0) for qi in ik.q], p)
+    r, posture = _posture_of(robot, poses, cycle, posture)
+    if posture is None:
+        p = robot_poses(r, poses, cycle)
+        ik = inverse_kinematics(r, p)
+        st = robot_structure(r, [np.where(ik.ok[..., None], qi, 0.0) for qi in ik.q], p)
+    else:
+        p, ik, st = posture.poses, posture.ik, posture.structure
     k, m, names = st.stiffness_and_mass(lumped)
     size = k.shape[-1]
     if n is not None and int(n) > size:

@@ -125,16 +125,18 @@ def _stacked_parameters(descs) -> dict | None:
 
 def _structure_key(d: RobotDescription):
     """What a batch of descriptions must share: everything but the values of its numbers."""
-    def actuation(j):
-        a = getattr(j, "actuation", None)
+    def actuation(a):
         if a is None:
             return None
         k = a.stiffness
         return (a.held, None if k is None else (len(k) if isinstance(k, list) else 1))
 
-    joints = [(j.name, j.kind, j.parent, j.child, len(getattr(j, "members", []) or []), actuation(j),
-               getattr(j, "locked_hinges", None), getattr(j, "axis", 0) is None, getattr(j, "axis2", 0) is None)
-              for j in d.joints]
+    def key(j):  # a field's value, or a stand-in where the joint's kind has no such field
+        f = j.__dict__  # (a pydantic model's fields; getattr of a missing one raises, slowly)
+        return (j.name, j.kind, j.parent, j.child, len(f.get("members") or []), actuation(f.get("actuation")),
+                f.get("locked_hinges"), f.get("axis", 0) is None, f.get("axis2", 0) is None)
+
+    joints = [key(j) for j in d.joints]
     bodies = [(b.name, b.com is None, b.ref is None, b.axes is None) for b in d.bodies]
     return joints, bodies, d.platform.body, d.platform.motion, len(d.reference_pose)
 

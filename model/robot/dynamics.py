@@ -61,7 +61,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..inertia import frame_inertia
-from .analysis import POSE_SIZE, as_compiled
+from .analysis import POSE_SIZE, RobotPosture, as_compiled
 from .description import PairJoint, PiJoint
 from .kinematics import inverse_kinematics, limb_chain
 from .posture import body_motions
@@ -183,14 +183,17 @@ def _wrench(mass, inertia, c, vel, acc, gvec):
     return eta, np.concatenate([w, vc], -1), np.concatenate([dw, ac], -1)
 
 
-def robot_inverse_dynamics(robot, poses, dposes, ddposes, gravity: bool = True) -> RobotDynamicsResult:
+def robot_inverse_dynamics(robot, poses, dposes, ddposes, gravity: bool = True,
+                           posture: RobotPosture | None = None) -> RobotDynamicsResult:
     """The actuator efforts driving the rigid robot along a trajectory (see the module doc).
 
     robot: a RobotDescription (or a list of them, one structure) or a CompiledRobot with nd
     designs; poses, dposes, ddposes: (nd, n, k) or (n, k) shared, k = 3 (3T: x, y, z of the
     TCP, m) or 4 (3T1R: and φ, rad), with their first and second time derivatives; gravity:
-    include g = 9.81 m/s² along +Z.  ValueError for a platform with rotation vectors (motion
-    ``6``), a robot without actuated joints, or shapes that do not match.
+    include g = 9.81 m/s² along +Z; posture: the robot's posture at these poses
+    (`model.robot.analysis.robot_posture`), whose inverse kinematics is used instead of solving it
+    again.  ValueError for a platform with rotation vectors (motion ``6``), a robot without
+    actuated joints, shapes that do not match, or a posture of other poses.
     """
     r = as_compiled(robot)
     motion = r.spec.platform.motion
@@ -209,8 +212,12 @@ def robot_inverse_dynamics(robot, poses, dposes, ddposes, gravity: bool = True) 
     n_act = len(act)
     iso = n_act == k
 
-    ik = inverse_kinematics(r, x)
-    q = [np.where(ik.ok[..., None], qi, 0.0) for qi in ik.q]
+    if posture is None:
+        ik = inverse_kinematics(r, x)
+        q = [np.where(ik.ok[..., None], qi, 0.0) for qi in ik.q]
+    else:
+        posture.check(r, x)
+        ik, q = posture.ik, posture.q
     finite = np.all(np.isfinite(xd), -1) & np.all(np.isfinite(xdd), -1)
     xd_s, xdd_s = np.where(finite[..., None], xd, 0.0), np.where(finite[..., None], xdd, 0.0)
     gm, vp, ap = _platform_map(motion, x, xd_s, xdd_s)

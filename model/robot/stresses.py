@@ -28,7 +28,7 @@ import numpy as np
 from ..kernels.condensation import plate_map
 from ..members.stress import stress_factors
 from ..structure import GROUND, articulated
-from .analysis import as_compiled
+from .analysis import RobotPosture, as_compiled
 from .description import MemberJoint, PairJoint
 from .dynamics import GRAVITY, robot_inverse_dynamics
 from .posture import robot_structure
@@ -84,16 +84,19 @@ def _solve(h, q):
         return out
 
 
-def robot_member_stresses(robot, poses, dposes, ddposes, gravity: bool = True) -> MemberStressResult:
+def robot_member_stresses(robot, poses, dposes, ddposes, gravity: bool = True,
+                          posture: RobotPosture | None = None) -> MemberStressResult:
     """Every member's stress ratio along a trajectory (see the module doc); the arguments as
-    `robot_inverse_dynamics`'s."""
+    `robot_inverse_dynamics`'s (with a posture at these poses, its kinematics and structure)."""
     r = as_compiled(robot)
     factors = member_stress_factors(r)
-    dyn = robot_inverse_dynamics(r, poses, dposes, ddposes, gravity=gravity)
+    dyn = robot_inverse_dynamics(r, poses, dposes, ddposes, gravity=gravity, posture=posture)
     x = dyn.poses
     ok = dyn.ok
-    q = [np.where(ok[..., None], np.nan_to_num(qi), 0.0) for qi in dyn.q]
-    st = robot_structure(r, q, x)
+    if posture is None:
+        st = robot_structure(r, [np.where(ok[..., None], np.nan_to_num(qi), 0.0) for qi in dyn.q], x)
+    else:  # the same structure where the dynamics is ok (elsewhere the result is NaN)
+        st = posture.structure
     asm, h, _, _ = st.compiled_forms()
     bodies = dict(asm.bodies)
     bodies[GROUND] = asm.ground()
