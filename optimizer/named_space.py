@@ -12,13 +12,15 @@ that makes an invalid design is kept, unusable, with the validation's first line
 from __future__ import annotations
 
 import copy
+import functools
 import json
 from dataclasses import dataclass
 
 import numpy as np
-from pydantic import ValidationError
+from pydantic import TypeAdapter, ValidationError
 
 from model import describe_validation_error
+from model.parts import check_section
 from model.robot.description import VALUES_CHECKED, RobotDescription
 from model.robots import any_preset, design_from_data
 
@@ -42,6 +44,21 @@ def base_design_of(spec: RunSpec):
         return design_from_data(robot)
     except ValidationError as e:
         raise ValueError("robot." + describe_validation_error(e).splitlines()[0]) from None
+
+
+_ADAPTERS: dict[str, TypeAdapter] = {}
+
+
+def _fields(name: str) -> TypeAdapter:
+    """The validator of one field of `RobotDescription`: its type and constraints, under the
+    model's configuration (no infinities or NaN)."""
+    if name not in _ADAPTERS:
+        from typing import Annotated
+
+        info = RobotDescription.model_fields[name]
+        kind = Annotated[info.annotation, *info.metadata] if info.metadata else info.annotation
+        _ADAPTERS[name] = TypeAdapter(kind, config=RobotDescription.model_config)
+    return _ADAPTERS[name]
 
 
 def _key(container, part: str):
@@ -216,7 +233,7 @@ class NamedDesignSpace:
         for i, data in enumerate(datas):
             try:
                 if checked[i]:
-                    designs.append(RobotDescription.model_validate(data, context={VALUES_CHECKED: True}))
+                    designs.append(self._with_values(data))
                 else:  # every check, naming the first that fails
                     designs.append(design_from_data(data))
                 index.append(i)
@@ -225,6 +242,29 @@ class NamedDesignSpace:
             except ValueError as e:
                 reason[i] = f"invalid design: {e}"
         return designs, np.array(index, dtype=int), reason
+
+    def _with_values(self, data: dict) -> RobotDescription:
+        """The design of a space by values whose stacked value checks passed: the design
+        ``RobotDescription.model_validate(data, context={VALUES_CHECKED: True})`` gives, made as the
+        base design with its parameters and varied sections validated as those fields (every other
+        field of `data` is the base's own) and the varied sections checked as that validation checks
+        every section (`model.parts.check_section`); any failure is left to that validation, for its
+        error naming the field."""
+        try:
+            params = _fields("parameters").validate_python(data["parameters"])
+            sections = dict(self.base.sections)
+            varied = {k: data["sections"][k] for k in self._varied_sections}
+            sections.update(_fields("sections").validate_python(varied))
+            for k in self._varied_sections:  # (the others are the validated base's)
+                check_section(sections[k], self.base.materials, f"sections.{k}")
+            return self.base.model_copy(update={"parameters": params, "sections": sections})
+        except (ValidationError, ValueError):
+            return RobotDescription.model_validate(data, context={VALUES_CHECKED: True})
+
+    @functools.cached_property
+    def _varied_sections(self) -> list[str]:
+        """The sections whose fields a variable sets (a space by values)."""
+        return sorted({t.split(".")[1] for v in self.spec.variables for t in v.targets if t.startswith("sections.")})
 
     def describe(self, x) -> list[dict]:
         """Each row's variables by name (choices as their values; lists as JSON text)."""

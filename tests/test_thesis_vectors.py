@@ -186,8 +186,8 @@ def test_a_population_validated_at_once_is_each_design_validated_alone():
 def test_every_value_check_over_the_stack_names_the_same_first_error(monkeypatch):
     """A description whose parameters reach a body's axes, a joint's range and axis, a Π-joint's
     short side and the cycle ratio: one row breaking each check, each with the error a designer
-    would read, the same through the stacked checks as alone; and the rows that pass are indeed
-    validated without re-running the checks."""
+    would read, the same through the stacked checks as alone; and the rows that pass are made
+    without re-running the checks (nor a whole validation), equal to the designs validated alone."""
     import json
     from pathlib import Path
 
@@ -225,7 +225,34 @@ def test_every_value_check_over_the_stack_names_the_same_first_error(monkeypatch
     monkeypatch.setattr(desc.RobotDescription, "model_validate", classmethod(spy))
     fast = space.decode(x)
     assert list(fast[2]) == list(expected) * 3
-    assert sum(calls) == 3  # the valid rows, validated without re-running the checks
+    # the valid rows made from the validated base without a whole validation (their parameters and
+    # sections validated as those fields): only the 18 failing rows validated, each alone
+    assert calls == [False] * 18
     space.by_values = False
     slow = space.decode(x)
     assert list(slow[2]) == list(fast[2]) and [a.model_dump() for a in fast[0]] == [a.model_dump() for a in slow[0]]
+
+
+def test_a_laminate_too_thin_for_its_layup_is_refused_through_the_stack_as_alone():
+    """A space by values over the described Delta's forearm diameter (its four plies: a wall of
+    0.68 mm) and its upper arm's wall: the diameters below twice the wall refused with the section check's
+    error, the same designs and reasons as each design validated alone."""
+    from model.robots import any_preset, as_description
+    from optimizer.named_space import NamedDesignSpace
+    from optimizer.spec import NamedDesignSpaceSpec
+
+    base = as_description(any_preset("delta-reference"))
+    space = NamedDesignSpace(NamedDesignSpaceSpec(variables=[
+        {"path": "sections.forearm.diameter", "bounds": [0.0005, 0.004]},
+        {"path": "sections.upper_arm.wall", "bounds": [0.002, 0.004]}]), base)
+    assert space.by_values
+    x = np.random.default_rng(5).uniform(space.xl, space.xu, (60, 2))
+    fast = space.decode(x)
+    space.by_values = False
+    slow = space.decode(x)
+    np.testing.assert_array_equal(fast[1], slow[1])
+    assert list(fast[2]) == list(slow[2])
+    assert [d.model_dump() for d in fast[0]] == [d.model_dump() for d in slow[0]]
+    thin = x[:, 0] <= 2 * 4 * 0.00017
+    assert 5 < thin.sum() < 55
+    assert all(("section.layup: wall 0.00068 m (4 plies" in r) == t for r, t in zip(fast[2], thin))
