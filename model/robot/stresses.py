@@ -56,16 +56,23 @@ def member_stress_factors(robot) -> list[list]:
     r = as_compiled(robot)
     descs = r.descriptions
     out = []
+    known = [{} for _ in descs]  # per design, a named section's factors, once
     for ji, j in enumerate(r.spec.joints):
         if isinstance(j, PairJoint):
             continue
         count = 1 if isinstance(j, MemberJoint) else len(j.members)
         for k in range(count):
             per = []
-            for d in descs:
+            for d, seen in zip(descs, known):
                 jd = d.joints[ji]
                 name = jd.section if isinstance(j, MemberJoint) else jd.members[k].section
-                per.append(stress_factors(d.section(name), d.materials, f"sections.{name}"))
+                if not isinstance(name, str):  # a section given in place
+                    where = f"joints.{ji}.section" if isinstance(j, MemberJoint) else f"joints.{ji}.members.{k}.section"
+                    per.append(stress_factors(name, d.materials, where))
+                    continue
+                if name not in seen:
+                    seen[name] = stress_factors(d.section(name), d.materials, f"sections.{name}")
+                per.append(seen[name])
             out.append(per)
     return out
 
