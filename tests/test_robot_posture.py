@@ -94,12 +94,23 @@ def test_a_posture_of_other_poses_or_another_robot_is_refused():
     posture = robot_posture(r, x)
     with pytest.raises(ValueError, match="other poses"):
         robot_inverse_dynamics(r, x + 1e-9, xd, xdd, posture=posture)
-    with pytest.raises(ValueError, match="another compiled robot"):
+    with pytest.raises(ValueError, match="another robot"):
         robot_stiffness(_orthoglides(), posture=posture)
     with pytest.raises(ValueError, match="not both"):
         robot_stiffness(r, x, posture=posture)
     with pytest.raises(ValueError, match="not both"):
         robot_frequencies(r, cycle=5, posture=posture)
+    # the posture keeps its own poses: the caller's array changed afterwards is other poses
+    x[..., 0] += 0.05
+    with pytest.raises(ValueError, match="other poses"):
+        robot_inverse_dynamics(r, x, xd, xdd, posture=posture)
+    assert not posture.poses.flags.writeable
+    # poses with a NaN among them are the poses they are (NaN where NaN), as without a posture
+    x[0, 2, 0] = np.nan
+    posture = robot_posture(r, x)
+    alone = robot_inverse_dynamics(r, x, xd, xdd)
+    assert not alone.ok[0, 2] and alone.ok.sum() == alone.ok.size - 1
+    _equal(_fields(robot_inverse_dynamics(r, x, xd, xdd, posture=posture)), _fields(alone))
 
 
 def test_a_population_solves_each_pose_sets_kinematics_once(monkeypatch):
@@ -127,3 +138,14 @@ def test_a_population_solves_each_pose_sets_kinematics_once(monkeypatch):
     got = population_quantities(designs, wanted, 8, True, None)
     assert np.all(np.isfinite(got["stress"])) and np.all(got["cycle_ok_fraction"] == 1)
     assert sorted(calls) == [(2, 1, 3), (2, 8, 3)]
+    # each quantity is its analysis's at its own poses (called alone)
+    r = compile_robot(designs)
+    tr = robot_cycle_trajectory(r, 8)
+    assert np.array_equal(got["kappa_t_pose"], robot_stiffness(r).kappa_t[:, 0])
+    assert np.array_equal(got["kappa_t_cycle_min"], robot_stiffness(r, cycle=8).kappa_t.min(axis=1))
+    assert np.array_equal(got["frequency_pose"], robot_frequencies(r, n=1).frequencies_hz[:, 0, 0])
+    cycle_f = robot_frequencies(r, cycle=8, n=1).frequencies_hz[..., 0]
+    assert np.array_equal(got["frequency_cycle_min"], cycle_f.min(axis=1))
+    assert np.all(got["frequency_cycle_min"] < 0.9 * got["frequency_pose"])  # the cycle's are not the pose's
+    assert np.array_equal(got["stress"], robot_member_stresses(r, *tr).ratio.max(axis=(1, 2)))
+    assert np.array_equal(got["peak_torque"], np.abs(robot_inverse_dynamics(r, *tr).tau).max(axis=(1, 2)))

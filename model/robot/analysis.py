@@ -88,11 +88,13 @@ class RobotPosture:
     :func:`robot_stiffness`, :func:`robot_frequencies`, `robot_inverse_dynamics` and
     `robot_member_stresses` at the same poses, each computes what it did alone from the same
     kinematics and structure (a population's evaluation solves the inverse kinematics of each
-    pose set once).  Treat as read-only."""
+    pose set once).  The poses are the posture's own copy, read-only; treat the rest as
+    read-only too."""
 
     def __init__(self, robot: CompiledRobot, poses: np.ndarray):
         self.robot = robot
-        self.poses = poses
+        self.poses = np.array(poses, dtype=float)  # its own, read-only: the caller's may change
+        self.poses.flags.writeable = False
         self.ik: IKResult = inverse_kinematics(robot, poses)
         #: the limb variables with 0 where the pose is out of reach (as the structure is built)
         self.q = [np.where(self.ik.ok[..., None], qi, 0.0) for qi in self.ik.q]
@@ -107,8 +109,10 @@ class RobotPosture:
     def check(self, robot: CompiledRobot, poses=None) -> None:
         """ValueError unless this posture is of `robot` (the same compiled designs) at `poses`."""
         if robot is not self.robot:
-            raise ValueError("posture: computed for another compiled robot")
-        if poses is not None and not (np.shape(poses) == self.poses.shape and np.array_equal(poses, self.poses)):
+            raise ValueError("posture: computed for another robot (give the analysis the compiled robot the "
+                             "posture was made for, posture.robot)")
+        if poses is not None and not (np.shape(poses) == self.poses.shape
+                                      and np.array_equal(poses, self.poses, equal_nan=True)):
             raise ValueError("posture: computed at other poses")
 
 
