@@ -331,11 +331,18 @@ class Structure:
             return asm, out.reshape(shape + (keep.size, keep.size)), m, idle
         return asm, h.reshape(shape + (n, n)), m, idle
 
-    def cartesian_stiffness(self, tcp_body: str) -> tuple[np.ndarray, np.ndarray]:
+    def cartesian_stiffness(self, tcp_body: str, forms=None) -> tuple[np.ndarray, np.ndarray]:
         """The 6×6 at `tcp_body`'s reference point, every other coordinate condensed (3.40):
         (K (..., 6, 6), NaN where the structure is a mechanism; idle counts).  By the compiled
-        kernels unless ``SMG_KERNELS=numpy`` (the reference: :meth:`assembly`)."""
+        kernels unless ``SMG_KERNELS=numpy`` (the reference: :meth:`assembly`); `forms`: this
+        structure's :meth:`compiled_forms` already computed, condensed instead (the same
+        elimination item by item: the same K)."""
         if kernels_enabled():
+            if forms is not None:
+                from .kernels.condensation import condense_compiled
+
+                asm, h, _, idle = forms
+                return condense_compiled(h, asm.indices(tcp_body)), idle
             _, k, _, idle = self.compiled_forms(keep=tcp_body)
             return k, idle
         asm, idle = self.assembly()

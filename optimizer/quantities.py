@@ -37,6 +37,7 @@ import warnings
 import numpy as np
 
 from model.delta.design import DeltaDesign
+from model.kernels import kernels_enabled
 from model.robot.description import RobotDescription
 from model.robots import as_description, family_of, frequencies, stiffness
 from model.smg.design import SMGDesign
@@ -261,6 +262,8 @@ def population_quantities(designs, wanted, samples: int, cycle_reachable: bool,
     index_names = ("kappa_t", "kappa_r", "lambda_min_k22", "lambda_min_k11")
     cycle = None
     if cycle_reachable or any(m != "pose" and n in index_names + ("deflection",) for n, m in modes):
+        if family is RobotDescription and kernels_enabled() and any(n == "stress" for n, _ in modes):
+            _posture(batch, cache, samples).forms()  # the stresses' Hessian: the cycle's 6×6 condensed from it
         cycle = stiffness_of(batch, cycle=samples)
         out["cycle_ok_fraction"] = cycle.ok.mean(axis=-1)
     for o in wanted:

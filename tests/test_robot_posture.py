@@ -82,6 +82,10 @@ def test_the_analyses_at_a_shared_posture_are_the_analyses_alone(robot):
     if robot == "orthoglide":  # its sections have allowable stresses
         _equal(_fields(robot_member_stresses(r, x, xd, xdd, posture=posture)),
                _fields(robot_member_stresses(r, x, xd, xdd)))
+    # the 6×6 condensed from the posture's whole Hessian (once the stresses' or anyone's has
+    # computed it) is the chunked condensation's
+    posture.forms()
+    _equal(_fields(robot_stiffness(r, posture=posture)), _fields(alone))
     # the reference pose and the cycle by name
     _equal(_fields(robot_stiffness(r, posture=robot_posture(r))), _fields(robot_stiffness(r)))
     _equal(_fields(robot_frequencies(r, posture=robot_posture(r, cycle=5), n=2)),

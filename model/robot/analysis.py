@@ -99,12 +99,27 @@ class RobotPosture:
         #: the limb variables with 0 where the pose is out of reach (as the structure is built)
         self.q = [np.where(self.ik.ok[..., None], qi, 0.0) for qi in self.ik.q]
         self._structure = None
+        self._forms = None
 
     @property
     def structure(self):
         if self._structure is None:
             self._structure = robot_structure(self.robot, self.q, self.poses)
         return self._structure
+
+    def forms(self):
+        """The structure's Hessian by the compiled kernels, `Structure.compiled_forms()`, computed
+        once: what the member stresses solve with, and the 6×6's condensation starts from once
+        it is there (:meth:`cartesian_stiffness`)."""
+        if self._forms is None:
+            self._forms = self.structure.compiled_forms()
+        return self._forms
+
+    def cartesian_stiffness(self, body: str):
+        """`Structure.cartesian_stiffness` of the posture's structure, from its Hessian when
+        :meth:`forms` has computed it (an analysis that needs the whole Hessian comes first), by
+        the chunked condensation otherwise."""
+        return self.structure.cartesian_stiffness(body, forms=self._forms)
 
     def check(self, robot: CompiledRobot, poses=None) -> None:
         """ValueError unless this posture is of `robot` (the same compiled designs) at `poses`."""
@@ -155,7 +170,8 @@ def robot_stiffness(robot, poses=None, *, cycle: int | None = None,
         st = robot_structure(r, [np.where(ik.ok[..., None], qi, 0.0) for qi in ik.q], p, inertia=False)
     else:
         p, ik, st = posture.poses, posture.ik, posture.structure
-    k, idle = st.cartesian_stiffness(r.spec.platform.body)
+    k, idle = st.cartesian_stiffness(r.spec.platform.body) if posture is None else \
+        posture.cartesian_stiffness(r.spec.platform.body)
     k = np.broadcast_to(k, p.shape[:-1] + (6, 6))
     finite = np.all(np.isfinite(k), axis=(-1, -2))
     ok = ik.ok & finite

@@ -102,9 +102,10 @@ def robot_member_stresses(robot, poses, dposes, ddposes, gravity: bool = True,
     ok = dyn.ok
     if posture is None:
         st = robot_structure(r, [np.where(ok[..., None], np.nan_to_num(qi), 0.0) for qi in dyn.q], x)
+        asm, h, _, _ = st.compiled_forms()
     else:  # the same structure where the dynamics is ok (elsewhere the result is NaN)
         st = posture.structure
-    asm, h, _, _ = st.compiled_forms()
+        asm, h, _, _ = posture.forms()
     bodies = dict(asm.bodies)
     bodies[GROUND] = asm.ground()
     shape = x.shape[:-1]
