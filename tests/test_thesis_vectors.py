@@ -151,6 +151,19 @@ def test_the_cycle_samples_by_any_integer():
             cycle_poses(np.zeros(4), 2.0, bad)
 
 
+def _stacked_as_alone(space, x):
+    """A space by values' decode of x through the stacked checks, asserted to give the designs,
+    indices and reasons of each design validated alone (`by_values` off); its result."""
+    fast = space.decode(x)
+    space.by_values = False
+    slow = space.decode(x)
+    space.by_values = True
+    np.testing.assert_array_equal(fast[1], slow[1])
+    assert list(fast[2]) == list(slow[2])
+    assert [d.model_dump() for d in fast[0]] == [d.model_dump() for d in slow[0]]
+    return fast
+
+
 def test_a_population_validated_at_once_is_each_design_validated_alone():
     """The generic path's decode: the value checks over the stacked parameters, then each design's
     sections; against every design validated on its own (`by_values` off), on a space whose
@@ -168,12 +181,7 @@ def test_a_population_validated_at_once_is_each_design_validated_alone():
     x = rng.uniform(space.xl, space.xu, (300, space.n_var))
     x[:4] = [[0.31, 1.5, 0.08, 0.02, 0.002], [0.0, 1.5, 0.08, 0.02, 0.002], [0.31, -0.5, 0.08, 0.02, 0.002],
              [0.25, 1.0, 0.1, -0.005, 0.002]]
-    fast = space.decode(x)
-    space.by_values = False
-    slow = space.decode(x)
-    np.testing.assert_array_equal(fast[1], slow[1])
-    assert list(fast[2]) == list(slow[2])
-    assert [d.model_dump() for d in fast[0]] == [d.model_dump() for d in slow[0]]
+    fast = _stacked_as_alone(space, x)
     r = fast[2]
     assert r[0] == "" and "joints.2.c2: a member of zero length" in r[1] and "must not be negative" in r[2]
     assert "width_n" in r[3]
@@ -247,12 +255,7 @@ def test_a_laminate_too_thin_for_its_layup_is_refused_through_the_stack_as_alone
         {"path": "sections.upper_arm.wall", "bounds": [0.002, 0.004]}]), base)
     assert space.by_values
     x = np.random.default_rng(5).uniform(space.xl, space.xu, (60, 2))
-    fast = space.decode(x)
-    space.by_values = False
-    slow = space.decode(x)
-    np.testing.assert_array_equal(fast[1], slow[1])
-    assert list(fast[2]) == list(slow[2])
-    assert [d.model_dump() for d in fast[0]] == [d.model_dump() for d in slow[0]]
+    fast = _stacked_as_alone(space, x)
     thin = x[:, 0] <= 2 * 4 * 0.00017
     assert 5 < thin.sum() < 55
     assert all(("section.layup: wall 0.00068 m (4 plies" in r) == t for r, t in zip(fast[2], thin))
