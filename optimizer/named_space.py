@@ -46,19 +46,15 @@ def base_design_of(spec: RunSpec):
         raise ValueError("robot." + describe_validation_error(e).splitlines()[0]) from None
 
 
-_ADAPTERS: dict[str, TypeAdapter] = {}
-
-
+@functools.cache
 def _fields(name: str) -> TypeAdapter:
     """The validator of one field of `RobotDescription`: its type and constraints, under the
     model's configuration (no infinities or NaN)."""
-    if name not in _ADAPTERS:
-        from typing import Annotated
+    from typing import Annotated
 
-        info = RobotDescription.model_fields[name]
-        kind = Annotated[info.annotation, *info.metadata] if info.metadata else info.annotation
-        _ADAPTERS[name] = TypeAdapter(kind, config=RobotDescription.model_config)
-    return _ADAPTERS[name]
+    info = RobotDescription.model_fields[name]
+    kind = Annotated[info.annotation, *info.metadata] if info.metadata else info.annotation
+    return TypeAdapter(kind, config=RobotDescription.model_config)
 
 
 def _key(container, part: str):
